@@ -8,6 +8,9 @@ into a bag. Batch and SIL runs therefore produce byte-identical messages for ide
 * Time is integer nanoseconds of sim time; ``header.stamp`` is ``sec = t_ns // 10**9``,
   ``nanosec = t_ns % 10**9`` (floor division, so ``nanosec`` is always in ``[0, 1e9)``).
 * float64 values are copied bit-exactly (CDR stores raw IEEE-754 doubles; no rounding anywhere).
+  The exceptions are message fields that are float32 on the wire: ``sensor_msgs/Range`` values,
+  the ``sensor_msgs/PointCloud2`` points of :func:`encode_point_cloud` and the
+  ``nav_msgs/OccupancyGrid`` resolution of :func:`encode_safety_map` (each documented there).
 * Quaternions: the project uses ``q_BN = [w, x, y, z]`` (scalar first, rotating body-frame vectors
   into N); ROS ``geometry_msgs/Quaternion`` stores ``x, y, z, w``. :func:`encode_odometry` writes
   ``orientation = (x=q[1], y=q[2], z=q[3], w=q[0])`` and :func:`decode_odometry` gives back
@@ -20,6 +23,7 @@ Topic names, frame ids and field lists come from :mod:`msgs_config.topics`.
 
 from __future__ import annotations
 
+import math
 import operator
 from collections.abc import Mapping, Sequence
 from typing import Any, Final, TypedDict
@@ -43,6 +47,9 @@ from rosbags.typesys.stores.ros2_jazzy import (
     geometry_msgs__msg__Point as Point,
 )
 from rosbags.typesys.stores.ros2_jazzy import (
+    geometry_msgs__msg__PointStamped as PointStamped,
+)
+from rosbags.typesys.stores.ros2_jazzy import (
     geometry_msgs__msg__Pose as Pose,
 )
 from rosbags.typesys.stores.ros2_jazzy import (
@@ -64,6 +71,12 @@ from rosbags.typesys.stores.ros2_jazzy import (
     geometry_msgs__msg__Vector3Stamped as Vector3Stamped,
 )
 from rosbags.typesys.stores.ros2_jazzy import (
+    nav_msgs__msg__MapMetaData as MapMetaData,
+)
+from rosbags.typesys.stores.ros2_jazzy import (
+    nav_msgs__msg__OccupancyGrid as OccupancyGrid,
+)
+from rosbags.typesys.stores.ros2_jazzy import (
     nav_msgs__msg__Odometry as Odometry,
 )
 from rosbags.typesys.stores.ros2_jazzy import (
@@ -71,6 +84,12 @@ from rosbags.typesys.stores.ros2_jazzy import (
 )
 from rosbags.typesys.stores.ros2_jazzy import (
     sensor_msgs__msg__JointState as JointState,
+)
+from rosbags.typesys.stores.ros2_jazzy import (
+    sensor_msgs__msg__PointCloud2 as PointCloud2,
+)
+from rosbags.typesys.stores.ros2_jazzy import (
+    sensor_msgs__msg__PointField as PointField,
 )
 from rosbags.typesys.stores.ros2_jazzy import (
     std_msgs__msg__Header as Header,
@@ -445,3 +464,316 @@ def encode_vector_stamped(t_ns: int, frame_id: str, vec: npt.ArrayLike) -> bytes
     msg = Vector3Stamped(header=_header(t_ns, frame_id),
                          vector=Vector3(x=float(f[0]), y=float(f[1]), z=float(f[2])))
     return _ser(msg, _VEC3_STAMPED)
+
+
+# ------------------------------------------------------------------------------- HDA: lidar
+
+_POINT_CLOUD2: Final = "sensor_msgs/msg/PointCloud2"
+_OCC_GRID: Final = "nav_msgs/msg/OccupancyGrid"
+_POINT_STAMPED: Final = "geometry_msgs/msg/PointStamped"
+
+_F32_LE: Final = np.dtype("<f4")
+_XYZ_OFFSETS: Final = (("x", 0), ("y", 4), ("z", 8))
+_XYZ_LAYOUT: Final = tuple((n, off, int(PointField.FLOAT32), 1) for n, off in _XYZ_OFFSETS)
+_POINT_STEP: Final = 12
+
+Int8Array = npt.NDArray[np.int8]
+
+
+def _points_n3(name: str, value: npt.ArrayLike) -> FloatArray:
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        msg = f"{name} must have shape (n, 3), got {arr.shape}"
+        raise ValueError(msg)
+    return arr
+
+
+def encode_point_cloud(t_ns: int, frame_id: str, points_xyz: npt.ArrayLike) -> bytes:
+    """CDR bytes of a ``sensor_msgs/msg/PointCloud2`` holding the n points ``points_xyz``.
+
+    Layout: an unorganised cloud, ``height = 1``, ``width = n``; ``fields`` = ``x``, ``y``, ``z``
+    (``PointField.FLOAT32`` = 7, ``count`` 1) at byte offsets 0, 4, 8; ``point_step = 12``,
+    ``row_step = 12 n``; ``is_bigendian = False``; ``is_dense = True`` (every point is valid);
+    ``data`` = the little-endian float32 bytes of the points, row-major (point i at bytes
+    ``12 i .. 12 i + 11``). An empty ``(0, 3)`` array gives ``width = 0`` and empty ``data``.
+
+    **float32 rounding**: the points are rounded to the nearest float32 (relative error at most
+    ``2**-24`` = 6e-8 per coordinate). For the flash-lidar clouds -- sensor-frame coordinates
+    below 2 km (``2048`` m) -- that is below 0.1 mm (at most ``2**-14`` m = 0.061 mm), far under
+    the range noise. Nothing else is lost: :func:`decode_point_cloud` returns the float32 values
+    exactly (as float64).
+
+    Args:
+        t_ns: sim time [ns] -> ``header.stamp``.
+        frame_id: ``header.frame_id`` (the sensor frame, ``lidar``).
+        points_xyz: ``(n, 3)`` points [m] in ``frame_id``.
+
+    Raises:
+        ValueError: ``points_xyz`` is not ``(n, 3)``, a point is nan / inf (a dense cloud carries
+            valid points only: drop invalid pixels first), or a coordinate overflows float32.
+    """
+    pts = _points_n3("points_xyz", points_xyz)
+    finite = np.isfinite(pts).all(axis=1)
+    if not finite.all():
+        bad = np.flatnonzero(~finite)
+        msg = (
+            f"points_xyz has {bad.size} non-finite point(s) (first: row {bad[0]} = "
+            f"{pts[bad[0]].tolist()}); the cloud is dense (is_dense=True): pass valid points only"
+        )
+        raise ValueError(msg)
+    with np.errstate(over="ignore"):
+        f32 = pts.astype(_F32_LE)
+    if not np.isfinite(f32).all():
+        row = int(np.flatnonzero(~np.isfinite(f32).all(axis=1))[0])
+        msg = f"points_xyz row {row} = {pts[row].tolist()} overflows float32"
+        raise ValueError(msg)
+    n = pts.shape[0]
+    msg_ = PointCloud2(
+        header=_header(t_ns, frame_id),
+        height=1,
+        width=n,
+        fields=[
+            PointField(name=name, offset=off, datatype=dt, count=count)
+            for name, off, dt, count in _XYZ_LAYOUT
+        ],
+        is_bigendian=False,
+        point_step=_POINT_STEP,
+        row_step=_POINT_STEP * n,
+        data=np.frombuffer(f32.tobytes(order="C"), dtype=np.uint8),
+        is_dense=True,
+    )
+    return _ser(msg_, _POINT_CLOUD2)
+
+
+def decode_point_cloud(data: bytes | memoryview) -> tuple[int, str, FloatArray]:
+    """Inverse of :func:`encode_point_cloud`: ``(t_ns, frame_id, points (n, 3) float64)``.
+
+    The points are the float32 values of the message, exactly (see the rounding note of
+    :func:`encode_point_cloud`); ``n = height * width`` in row-major order. ``is_dense`` is not
+    checked (a non-dense cloud's nan points are returned as nan).
+
+    Raises:
+        ValueError: the layout is not the one :func:`encode_point_cloud` writes -- the message
+            names the offending item: ``fields`` (not exactly x, y, z FLOAT32 count 1 at offsets
+            0, 4, 8), ``is_bigendian``, ``point_step``, ``row_step`` or the ``data`` length.
+    """
+    msg = _deser(data, _POINT_CLOUD2)
+    layout = tuple(
+        (str(f.name), int(f.offset), int(f.datatype), int(f.count)) for f in msg.fields
+    )
+    if layout != _XYZ_LAYOUT:
+        msg_ = (
+            "PointCloud2 fields must be (name, offset, datatype, count) = "
+            f"{list(_XYZ_LAYOUT)} (FLOAT32 = 7), got {list(layout)}"
+        )
+        raise ValueError(msg_)
+    if msg.is_bigendian:
+        msg_ = "PointCloud2 is_bigendian is True; only little-endian clouds are supported"
+        raise ValueError(msg_)
+    height, width = int(msg.height), int(msg.width)
+    if msg.point_step != _POINT_STEP:
+        msg_ = f"PointCloud2 point_step must be {_POINT_STEP}, got {msg.point_step}"
+        raise ValueError(msg_)
+    if msg.row_step != _POINT_STEP * width:
+        msg_ = (
+            f"PointCloud2 row_step must be point_step * width = {_POINT_STEP * width}, "
+            f"got {msg.row_step}"
+        )
+        raise ValueError(msg_)
+    n = height * width
+    raw = np.asarray(msg.data, dtype=np.uint8)
+    if raw.size != _POINT_STEP * n:
+        msg_ = (
+            f"PointCloud2 data has {raw.size} bytes, expected row_step * height = "
+            f"{_POINT_STEP * n}"
+        )
+        raise ValueError(msg_)
+    pts = np.frombuffer(raw.tobytes(), dtype=_F32_LE).reshape(n, 3).astype(np.float64)
+    return ns_from_stamp(msg.header.stamp), str(msg.header.frame_id), pts
+
+
+# -------------------------------------------------------------------------- HDA: safety map
+
+SAFETY_COST_UNKNOWN: Final = -1
+"""Safety-map cost of a cell without data (OccupancyGrid "unknown")."""
+SAFETY_COST_UNSAFE: Final = 100
+"""Safety-map cost of a known, unsafe cell (OccupancyGrid "occupied")."""
+
+
+def safety_cost_from_margin(
+    margin: npt.ArrayLike, safe: npt.ArrayLike, known: npt.ArrayLike
+) -> Int8Array:
+    """Safety-map cost (int8, OccupancyGrid values) of each cell from the hazard margin.
+
+    * ``-1`` where not ``known`` (no data);
+    * ``100`` where known and not ``safe``;
+    * ``clip(rint(100 (1 - margin)), 0, 99)`` where known and safe: 0 for the best cells
+      (margin 1), rising to 99 near the threshold (margin -> 0+); ``rint`` rounds half to even.
+      ``margin`` is expected in ``(0, 1]`` for safe cells; values outside are clipped.
+
+    Args:
+        margin: hazard margin per cell (``min(1 - slope / slope_max, 1 - roughness / r_max)``);
+            only read where known and safe.
+        safe: bool per cell.
+        known: bool per cell.
+
+    Raises:
+        ValueError: the three shapes differ, or ``margin`` is nan / inf at a known safe cell.
+    """
+    m = np.asarray(margin, dtype=np.float64)
+    s = np.asarray(safe, dtype=bool)
+    k = np.asarray(known, dtype=bool)
+    if not m.shape == s.shape == k.shape:
+        msg = (
+            f"margin, safe and known must have the same shape, got {m.shape}, {s.shape}, "
+            f"{k.shape}"
+        )
+        raise ValueError(msg)
+    use = k & s
+    if not np.isfinite(m[use]).all():
+        msg = "margin must be finite at every known safe cell"
+        raise ValueError(msg)
+    cost = np.full(m.shape, SAFETY_COST_UNKNOWN, dtype=np.int8)
+    cost[k & ~s] = SAFETY_COST_UNSAFE
+    cost[use] = np.clip(np.rint(100.0 * (1.0 - m[use])), 0, 99).astype(np.int8)
+    return cost
+
+
+def encode_safety_map(
+    t_ns: int,
+    frame_id: str,
+    x_min_m: float,
+    y_min_m: float,
+    cell_m: float,
+    cost: npt.ArrayLike,
+) -> bytes:
+    """CDR bytes of a ``nav_msgs/msg/OccupancyGrid`` holding the safety map ``cost[j, i]``.
+
+    The grid is axis-aligned in ``frame_id`` (``site_enu``): column i runs east (x), row j north
+    (y); cell (i, j) spans ``x_min + [i, i + 1] cell``, ``y_min + [j, j + 1] cell`` (the same
+    indexing as ``ElevationMap.heights[j, i]``).
+
+    * ``info.map_load_time`` = ``header.stamp``; ``info.resolution`` = ``cell_m`` as **float32**
+      (decoded back as that float32 value, e.g. 0.5 exactly, 0.1 as 0.10000000149011612);
+      ``info.width = nx``, ``info.height = ny``;
+    * ``info.origin``: position ``(x_min_m, y_min_m, 0)`` (float64, bit-exact) -- the outer
+      corner of cell (0, 0), not its centre -- and identity orientation ``(0, 0, 0, 1)``;
+    * ``data`` = ``cost`` as int8, row-major with row 0 = the lowest y (the OccupancyGrid
+      convention): ``data[j * nx + i] = cost[j, i]``, so ``cost[0, :]`` is the south row.
+
+    Cost values (:func:`safety_cost_from_margin`): ``-1`` unknown, ``0`` .. ``99`` safe (lower is
+    better), ``100`` unsafe.
+
+    Raises:
+        ValueError: ``cost`` is not a 2-D integer array, has a value outside ``{-1, 0..100}``;
+            ``x_min_m`` / ``y_min_m`` not finite; ``cell_m`` not a positive finite float32.
+    """
+    c = np.asarray(cost)
+    if c.ndim != 2:
+        msg = f"cost must be a 2-D (ny, nx) array, got shape {c.shape}"
+        raise ValueError(msg)
+    if not np.issubdtype(c.dtype, np.integer):
+        msg = f"cost must be an integer array (values -1, 0..100), got dtype {c.dtype}"
+        raise ValueError(msg)
+    bad = (c < SAFETY_COST_UNKNOWN) | (c > SAFETY_COST_UNSAFE)
+    if bad.any():
+        j, i = (int(x[0]) for x in np.nonzero(bad))
+        msg = (
+            f"cost out of range: {int(bad.sum())} value(s) not in -1 (unknown) or 0..100, "
+            f"first cost[{j}, {i}] = {c[j, i]}"
+        )
+        raise ValueError(msg)
+    x0, y0 = float(x_min_m), float(y_min_m)
+    if not (math.isfinite(x0) and math.isfinite(y0)):
+        msg = f"x_min_m and y_min_m must be finite, got {x0!r}, {y0!r}"
+        raise ValueError(msg)
+    with np.errstate(over="ignore"):
+        res = np.float32(cell_m)
+    if not (np.isfinite(res) and res > 0):
+        msg = f"cell_m must be a positive finite float32, got {cell_m!r}"
+        raise ValueError(msg)
+    ny, nx = c.shape
+    msg_ = OccupancyGrid(
+        header=_header(t_ns, frame_id),
+        info=MapMetaData(
+            map_load_time=stamp_from_ns(t_ns),
+            resolution=float(res),  # the float32 value: packed exactly
+            width=nx,
+            height=ny,
+            origin=Pose(
+                position=Point(x=x0, y=y0, z=0.0),
+                orientation=Quaternion(x=0.0, y=0.0, z=0.0, w=1.0),
+            ),
+        ),
+        data=np.ascontiguousarray(c, dtype=np.int8).ravel(),
+    )
+    return _ser(msg_, _OCC_GRID)
+
+
+def decode_safety_map(
+    data: bytes | memoryview,
+) -> tuple[int, str, float, float, float, Int8Array]:
+    """Inverse of :func:`encode_safety_map`.
+
+    Returns:
+        ``(t_ns, frame_id, x_min_m, y_min_m, cell_m, cost)``: ``x_min_m``, ``y_min_m`` bit-exact,
+        ``cell_m`` the float32 resolution as a float, ``cost`` int8 ``(ny, nx)`` with
+        ``cost[0, :]`` the south row.
+
+    Raises:
+        ValueError: the ``data`` length is not ``width * height``, the origin is rotated (only
+            axis-aligned grids are supported), or a value is outside ``{-1, 0..100}``.
+    """
+    msg = _deser(data, _OCC_GRID)
+    info = msg.info
+    ny, nx = int(info.height), int(info.width)
+    raw = np.asarray(msg.data, dtype=np.int8)
+    if raw.size != nx * ny:
+        msg_ = f"OccupancyGrid data has {raw.size} cells, expected width * height = {nx * ny}"
+        raise ValueError(msg_)
+    o = info.origin.orientation
+    q = (float(o.x), float(o.y), float(o.z), float(o.w))
+    if q != (0.0, 0.0, 0.0, 1.0):
+        msg_ = f"OccupancyGrid origin orientation must be identity (0, 0, 0, 1), got {q}"
+        raise ValueError(msg_)
+    cost = raw.reshape(ny, nx).copy()
+    bad = (cost < SAFETY_COST_UNKNOWN) | (cost > SAFETY_COST_UNSAFE)
+    if bad.any():
+        msg_ = (
+            "OccupancyGrid cost out of range (expected -1 unknown or 0..100): values "
+            f"{sorted(set(cost[bad].tolist()))}"
+        )
+        raise ValueError(msg_)
+    p = info.origin.position
+    return (
+        ns_from_stamp(msg.header.stamp),
+        str(msg.header.frame_id),
+        float(p.x),
+        float(p.y),
+        float(info.resolution),
+        cost,
+    )
+
+
+# ------------------------------------------------------------------------- HDA: point stamped
+
+
+def encode_point_stamped(t_ns: int, frame_id: str, xyz: npt.ArrayLike) -> bytes:
+    """CDR bytes of a ``geometry_msgs/msg/PointStamped``: ``point`` = ``xyz`` [m] in ``frame_id``
+    (float64, bit-exact).
+
+    Raises:
+        ValueError: ``xyz`` is not of shape ``(3,)``.
+    """
+    p = _vec("xyz", xyz, 3)
+    msg = PointStamped(
+        header=_header(t_ns, frame_id),
+        point=Point(x=float(p[0]), y=float(p[1]), z=float(p[2])),
+    )
+    return _ser(msg, _POINT_STAMPED)
+
+
+def decode_point_stamped(data: bytes | memoryview) -> tuple[int, str, FloatArray]:
+    """Inverse of :func:`encode_point_stamped`: ``(t_ns, frame_id, xyz)`` (float64, bit-exact)."""
+    msg = _deser(data, _POINT_STAMPED)
+    return ns_from_stamp(msg.header.stamp), str(msg.header.frame_id), _xyz(msg.point)

@@ -349,3 +349,115 @@ def verification_topic(integrator: str) -> TopicSpec:
         description=f"deployment_test history integrated with {integrator}: single-riser "
         "force [N], chute total angle of attack [rad]",
     )
+
+
+# ------------------------------------------------------------------------------------- HDA
+
+SITE_FRAME_ID: Final = "site_enu"
+"""``header.frame_id`` of the landing-site frame E: local east-north-up, x east, y north, z up
+[m], origin on the reference ground at the site."""
+
+LIDAR_FRAME_ID: Final = "lidar"
+"""``header.frame_id`` of the flash-lidar sensor frame S: z along the boresight, x along the
+image rows toward increasing column index, y = z x x (toward increasing row index)."""
+
+LIDAR_TRUTH_FIELDS: Final = (
+    "x_m", "y_m", "z_m",
+    "R00", "R01", "R02", "R10", "R11", "R12", "R20", "R21", "R22",
+    "powered",
+)
+"""``name[]`` of the lidar truth JointState: position of the lander body origin in E [m], the
+rotation ``R_EB`` (body to E) row-major, and ``powered`` (0/1)."""
+
+DESCENT_FIELDS: Final = (
+    "thrust_N", "throttle", "thrust_cmd_x_N", "thrust_cmd_y_N", "thrust_cmd_z_N",
+    "torque_x_Nm", "torque_y_Nm", "torque_z_Nm", "mass_flow_kgps", "t_go_s", "phase",
+    "site_x_m", "site_y_m", "site_z_m", "retargets",
+)
+"""``name[]`` of the powered-descent output: thrust magnitude [N] and throttle (|T| / T_max),
+commanded thrust vector in ``site_enu`` [N], torque in the lander body frame [N m], propellant
+mass flow [kg/s], time to go [s], phase code (:data:`DESCENT_PHASE_CODES`), target site in
+``site_enu`` [m], number of retargets so far."""
+
+DESCENT_PHASE_CODES: Final[dict[str, int]] = {
+    "coast": 0,
+    "divert": 1,
+    "approach": 2,
+    "terminal": 3,
+    "touchdown": 4,
+}
+"""Value of the ``phase`` field of :data:`DESCENT_FIELDS` for each powered-descent phase."""
+
+
+def lidar_points_topic() -> TopicSpec:
+    """Flash-lidar frame: ``/edl/hda/lidar/points``, sensor_msgs/msg/PointCloud2."""
+    return TopicSpec(
+        name="/edl/hda/lidar/points",
+        msgtype="sensor_msgs/msg/PointCloud2",
+        qos="lockstep",
+        frame_id=LIDAR_FRAME_ID,
+        description="one flash-lidar frame: the valid pixels only (row-major), as x, y, z "
+        "float32 points [m] in the sensor frame lidar; height 1, is_dense",
+    )
+
+
+def lidar_truth_topic() -> TopicSpec:
+    """Lockstep input of the lidar node in SIL: ``/edl/hda/lidar/truth`` (named array)."""
+    return TopicSpec(
+        name="/edl/hda/lidar/truth",
+        msgtype="sensor_msgs/msg/JointState",
+        qos="lockstep",
+        frame_id=SITE_FRAME_ID,
+        description="true lidar pose from the physics at a lidar frame: name[] = "
+        "LIDAR_TRUTH_FIELDS, position of the lander body origin in site_enu [m], R_EB "
+        "row-major, powered (0/1)",
+    )
+
+
+def safety_map_topic() -> TopicSpec:
+    """Hazard safety map: ``/edl/hda/safety_map``, nav_msgs/msg/OccupancyGrid, latched."""
+    return TopicSpec(
+        name="/edl/hda/safety_map",
+        msgtype="nav_msgs/msg/OccupancyGrid",
+        qos="latched",
+        frame_id=SITE_FRAME_ID,
+        description="safety map on an east-north grid in site_enu: -1 unknown, 0..99 safe "
+        "(100 (1 - margin), lower is better), 100 unsafe; row 0 is the south row",
+    )
+
+
+def selected_site_topic() -> TopicSpec:
+    """Selected landing site: ``/edl/hda/site``, geometry_msgs/msg/PointStamped."""
+    return TopicSpec(
+        name="/edl/hda/site",
+        msgtype="geometry_msgs/msg/PointStamped",
+        qos="lockstep",
+        frame_id=SITE_FRAME_ID,
+        description="landing site selected by the hazard avoidance, in site_enu [m]",
+    )
+
+
+def descent_topic() -> TopicSpec:
+    """Powered-descent output: ``/edl/gnc/descent``, JointState as a named array."""
+    return TopicSpec(
+        name="/edl/gnc/descent",
+        msgtype="sensor_msgs/msg/JointState",
+        qos="lockstep",
+        frame_id="guidance",
+        description="powered-descent guidance and control: name[] = DESCENT_FIELDS, values in "
+        "position[]; thrust_cmd_* in site_enu, torque in the lander body frame; phase 0 coast, "
+        "1 divert, 2 approach, 3 terminal, 4 touchdown",
+    )
+
+
+def hda_topics() -> list[TopicSpec]:
+    """The hazard-detection-and-avoidance and powered-descent topics, in a stable order: lidar
+    points, lidar truth, safety map, selected site, descent. Not in :func:`all_topics` /
+    :func:`run_topics` (the integrator decides which are recorded)."""
+    return [
+        lidar_points_topic(),
+        lidar_truth_topic(),
+        safety_map_topic(),
+        selected_site_topic(),
+        descent_topic(),
+    ]
