@@ -36,7 +36,7 @@ NAV_FIELDS: tuple[str, ...] = (
     "t_s", "r_x_m", "r_y_m", "r_z_m", "v_x_mps", "v_y_mps", "v_z_mps",
     "q_w", "q_x", "q_y", "q_z", "w_x_radps", "w_y_radps", "w_z_radps",
     "vair_x_mps", "vair_y_mps", "vair_z_mps", "up_x", "up_y", "up_z", "mach", "drag_mps2",
-    "frame", "radar_frame",
+    "frame", "radar_frame", "lidar_frame", "site_valid", "site_x_m", "site_y_m", "site_z_m",
 )
 EVENT_PREFIX = "event:"
 STOP_EVENT = "mortar_fire_supersonic"
@@ -62,11 +62,18 @@ class NavFrame:
     radar_frame: bool = False
     #: radar slant ranges of this frame (batch: filled by the loop; SIL: by the sequencer node)
     radar_range_m: tuple[float, ...] = ()
+    #: a flash-lidar frame belongs to this frame (its cloud arrives separately)
+    lidar_frame: bool = False
+    #: the landing site selected by hazard detection up to the previous frame (site frame E),
+    #: relayed by the frame loop; () before the first selection
+    site_E_m: tuple[float, ...] = ()
 
     def names_values(self) -> tuple[list[str], list[float]]:
         """Named float array of this frame (``NAV_FIELDS`` then ``event:<name>`` = time)."""
         vals = [self.t_s, *self.r_N, *self.v_N, *self.q_BN, *self.omega_BN_B, *self.v_air_N,
-                *self.up_N, self.mach, self.drag_mps2, float(self.k), float(self.radar_frame)]
+                *self.up_N, self.mach, self.drag_mps2, float(self.k), float(self.radar_frame),
+                float(self.lidar_frame), float(bool(self.site_E_m)),
+                *(self.site_E_m if self.site_E_m else (0.0, 0.0, 0.0))]
         names = list(NAV_FIELDS) + [EVENT_PREFIX + n for n, _ in self.events]
         return names, [float(v) for v in vals] + [float(t) for _, t in self.events]
 
@@ -80,7 +87,8 @@ class NavFrame:
                        for nm, t in zip(names[n:], values[n:], strict=True))
         return cls(int(v[22]), float(v[0]), v[1:4].copy(), v[4:7].copy(), v[7:11].copy(),
                    v[11:14].copy(), v[14:17].copy(), v[17:20].copy(), float(v[20]), float(v[21]),
-                   events, bool(v[23] > 0.5))
+                   events, bool(v[23] > 0.5), lidar_frame=bool(v[24] > 0.5),
+                   site_E_m=tuple(float(x) for x in v[26:29]) if v[25] > 0.5 else ())
 
 
 @dataclass(frozen=True)
@@ -100,6 +108,8 @@ class FswConfig:
     #: radar beam off-axis angles (for the radar altitude) and frames per radar measurement
     radar_beams_B: tuple[tuple[float, float, float], ...] = ()
     radar_every: int = 0
+    #: frames per lidar frame (0: no lidar)
+    lidar_every: int = 0
 
     @property
     def dt_s(self) -> float:
@@ -132,6 +142,7 @@ class FswConfig:
             control_mode=d["controller"]["mode"], axes=axes, raw=d,
             radar_beams_B=tuple(tuple(b) for b in d.get("radar", {}).get("beams_B", ())),
             radar_every=int(d.get("radar", {}).get("every", 0)),
+            lidar_every=int(d.get("lidar", {}).get("every", 0)),
         )
 
 
@@ -218,3 +229,34 @@ class ControllerTask:
         return [*map(float, self.torque_B_Nm), *map(float, c.jet_cmd), float(c.propellant_kg),
                 self.bank_rad, self.bank_error_rad, *map(float, c.on_time_s),
                 float(sum(c.n_firings))]
+
+
+class DescentFsw:
+    """Powered descent in the frame loop: the navigated lander state in the site frame E and
+    the latest selected site into :class:`gnc_nodes.descent.DescentTask` (configuration keys
+    ``site`` and ``descent`` of the flight-software dict). A site selected by hazard detection
+    in frame k is used from frame k + 1 (the SIL hazard node's answer to frame k)."""
+
+    def __init__(self, cfg: FswConfig) -> None:
+        from gnc_nodes.descent import DescentConfig, DescentTask
+        from msgs_config.site_frame import SiteFrame
+
+        self.cfg = cfg
+        self.site = SiteFrame.from_dict(cfg.raw["site"])
+        self.task = DescentTask(DescentConfig.from_dict(cfg.raw["descent"]))
+
+    def pose_E(self, nav: NavFrame) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Navigated (r_E, v_E, R_EB) of the navigated point (the lander's c.g.)."""
+        from gnc_nodes.attitude_command import dcm_from_quat
+
+        r = self.site.position_E(nav.t_s, nav.r_N)
+        v = self.site.velocity_E(nav.t_s, nav.r_N, nav.v_N)
+        return r, v, self.site.R_EB(nav.t_s, dcm_from_quat(nav.q_BN))
+
+    def step(self, nav: NavFrame) -> Any:
+        """Engine command of this frame (``gnc_nodes.descent.EngineCommand``)."""
+        if nav.site_E_m:
+            self.task.set_site(np.asarray(nav.site_E_m, dtype=float))
+        r, v, R = self.pose_E(nav)
+        return self.task.step(nav.t_s, self.cfg.dt_s, nav.events, r, v, R, nav.omega_BN_B)
+

@@ -18,6 +18,8 @@ command                      condition
 ``chute_cutoff``             after heat-shield jettison, radar altitude (:func:`radar_altitude_m`)
                              <= ``chute_cutoff_altitude_m`` (600 m: the paper's guidance picks
                              500-800 m AGL)
+``powered_descent_start``    ``powered_descent_delay_s`` (1 s of free fall, away from the
+                             released parachute) after ``chute_cutoff``
 ===========================  =================================================================
 
 "Reported event" means a physics event the flight software hears of (in flight the inflation
@@ -42,6 +44,7 @@ class SequencerConfig:
     backshell_separation_delay_s: float = 0.0
     heat_shield_jettison_delay_s: float = 3.0
     chute_cutoff_altitude_m: float = 600.0
+    powered_descent_delay_s: float = 1.0
 
 
 @dataclass
@@ -84,6 +87,9 @@ class Sequencer:
         if ("heat_shield_jettison" in self.heard and "chute_cutoff" not in self.issued
                 and radar_altitude_m <= c.chute_cutoff_altitude_m):
             issue("chute_cutoff")
+        if ("chute_cutoff" in self.issued and "powered_descent_start" not in self.issued
+                and t_s >= self.issued["chute_cutoff"] + c.powered_descent_delay_s - 1e-9):
+            issue("powered_descent_start")
         return out
 
 

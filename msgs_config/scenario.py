@@ -302,6 +302,12 @@ class AfterSpec(_Strict):
     delay_s: NonNegative = 0.0
 
 
+class TerrainContactTrigger(_Strict):
+    """Contact of the body's landing gear (``landing_gear``) with the terrain (``terrain``)."""
+
+    body: str
+
+
 class TriggerSpec(_Strict):
     """Exactly one condition; the event fires once, when it first becomes true."""
 
@@ -323,6 +329,8 @@ class TriggerSpec(_Strict):
     command: str | None = Field(
         default=None, description="fired only by an external command (flight software)"
     )
+    terrain_contact: TerrainContactTrigger | None = Field(
+        default=None, description="the lowest landing-gear pad of the body touches the terrain")
 
     @model_validator(mode="after")
     def _one(self) -> TriggerSpec:
@@ -408,6 +416,8 @@ class SequencerSpec(_Strict):
     backshell_separation_delay_s: NonNegative = 0.0
     heat_shield_jettison_delay_s: NonNegative = 3.0
     chute_cutoff_altitude_m: Positive = 600.0
+    powered_descent_delay_s: NonNegative = Field(
+        default=1.0, description="free fall between chute cut-off and the engines' start")
 
 
 class GuidanceSpec(_Strict):
@@ -460,8 +470,133 @@ class RadarSpec(_Strict):
         return self
 
 
+class LidarSpec(_Strict):
+    """Flash lidar for hazard detection on a body (sensors_hda.lidar)."""
+
+    body: str
+    enable_after_event: str | None = Field(
+        default=None, description="no frames before this event (e.g. heat_shield_jettison)")
+    rate_hz: Positive = 5.0
+    n_rows: Annotated[int, Field(ge=1, le=1024)] = 128
+    n_cols: Annotated[int, Field(ge=1, le=1024)] = 128
+    fov_deg: Annotated[float, Field(gt=0, lt=180)] = 15.0
+    max_range_m: Positive = 1500.0
+    range_sigma_m: NonNegative = 0.05
+    seed: Annotated[int, Field(ge=0)] = 2
+    boresight_B: Vec3 = Field(default=[1.0, 0.0, 0.0], description="z_S in the body frame")
+    column_axis_B: Vec3 = Field(default=[0.0, 1.0, 0.0], description="x_S in the body frame")
+    position_B_m: Vec3 = Field(default=[0.0, 0.0, 0.0], description="sensor origin, body frame")
+
+
 class SensorsSpec(_Strict):
     radar: RadarSpec | None = None
+    lidar: LidarSpec | None = None
+
+
+class SyntheticTerrainSpec(_Strict):
+    """Parameters of sensors_hda.terrain.synthetic_dem (docs/hda_terrain_lidar.md)."""
+
+    seed: Annotated[int, Field(ge=0)] = 7
+    size_m: Positive = 1024.0
+    posting_m: Positive = 0.5
+    rock_abundance: Annotated[float, Field(ge=0, lt=1)] = 0.08
+    crater_density_per_km2: NonNegative = 200.0
+    regional_slope_deg: Annotated[float, Field(ge=0, lt=45)] = 2.0
+    roughness_m: NonNegative = 0.05
+    hazards_near_target: bool = False
+
+
+class TerrainSiteSpec(_Strict):
+    latitude_deg: Annotated[float, Field(ge=-90, le=90)] = Field(
+        description="geodetic latitude of the landing site (origin of the site frame E)")
+    longitude_deg: Finite
+
+
+class TerrainSpec(_Strict):
+    """Terrain around the landing site: a DEM in the site frame E over the reference ground
+    (``environment.ground_altitude_m``); outside it the ground is the reference surface."""
+
+    site: TerrainSiteSpec
+    synthetic: SyntheticTerrainSpec | None = None
+    file: str | None = Field(default=None, description=".npz DEM (sensors_hda.terrain.save_dem)")
+
+    @model_validator(mode="after")
+    def _one(self) -> TerrainSpec:
+        if (self.synthetic is None) == (self.file is None):
+            raise ValueError("give exactly one of 'synthetic' or 'file'")
+        return self
+
+
+class DescentEnginesSpec(_Strict):
+    """Throttleable descent engines on a body (plant side; docs/hda_descent.md)."""
+
+    body: str
+    engine_count: Annotated[int, Field(ge=1)] = 8
+    thrust_per_engine_N: Positive = 3100.0
+    min_throttle: Annotated[float, Field(ge=0, lt=1)] = 0.1
+    isp_s: Positive = 220.0
+    propellant_kg: Positive = Field(description="usable propellant inside the body's mass")
+    thrust_axis_B: Vec3 = Field(default=[-1.0, 0.0, 0.0],
+                                description="direction of the thrust force in the body frame")
+    max_torque_Nm: Vec3 = Field(default=[1500.0, 1500.0, 1500.0],
+                                description="attitude torque authority per body axis")
+
+
+class LandingLimitsSpec(_Strict):
+    vertical_speed_mps: Positive = 1.0
+    horizontal_speed_mps: Positive = 0.5
+    tilt_deg: Positive = 15.0
+    slope_deg: Positive = 15.0
+    rock_height_m: Positive = 0.4
+
+
+class LandingGearSpec(_Strict):
+    """Footpads of the lander (touchdown geometry) and what it survives."""
+
+    body: str
+    pad_count: Annotated[int, Field(ge=3)] = 4
+    pad_ring_radius_m: Positive = 2.0
+    pad_x_m: Finite = Field(default=1.2, description="pad plane along +x_B from the body origin")
+    limits: LandingLimitsSpec = LandingLimitsSpec()
+
+
+class AttitudeGainsSpec(_Strict):
+    natural_frequency_radps: Positive = 2.0
+    damping_ratio: Positive = 0.9
+
+
+class PoweredDescentSpec(_Strict):
+    """gnc_nodes.descent: divert, ZEM/ZEV approach, terminal descent (docs/hda_descent.md)."""
+
+    divert_tilt_deg: Annotated[float, Field(ge=0, lt=60)] = 20.0
+    divert_duration_s: NonNegative = 3.0
+    divert_throttle: Annotated[float, Field(gt=0, le=1)] = 0.8
+    terminal_height_m: Positive = 10.0
+    terminal_speed_mps: Positive = 0.75
+    terminal_kp_per_s: Positive = Field(default=0.3, description="horizontal position gain")
+    terminal_kv_per_s: Positive = Field(default=1.0, description="velocity gain")
+    peak_throttle: Annotated[float, Field(gt=0, le=1)] = 0.85
+    t_go_max_s: Positive = 120.0
+    attitude: AttitudeGainsSpec = AttitudeGainsSpec()
+
+
+class HdaSpec(_Strict):
+    """sensors_hda.hda: elevation map, safety map, site selection (docs/hda_descent.md)."""
+
+    enabled: bool = True
+    map_size_m: Positive = 160.0
+    cell_m: Positive = 0.5
+    footprint_m: Positive = 5.0
+    pad_diameter_m: Positive = 0.5
+    pad_count: Annotated[int, Field(ge=3)] = 4
+    slope_max_deg: Positive = 10.0
+    roughness_max_m: Positive = 0.25
+    min_coverage: Annotated[float, Field(gt=0, le=1)] = 0.9
+    selection_altitudes_m: list[Positive] = Field(
+        default=[500.0, 300.0, 150.0], min_length=1,
+        description="select a site when the height above the site first falls below each")
+    distance_scale_m: Positive = 50.0
+    retarget_threshold_m: NonNegative = 1.0
 
 
 class FlightSoftwareSpec(_Strict):
@@ -474,6 +609,8 @@ class FlightSoftwareSpec(_Strict):
     sequencer: SequencerSpec = SequencerSpec()
     guidance: GuidanceSpec = GuidanceSpec()
     controller: ControllerSpec = ControllerSpec()
+    powered_descent: PoweredDescentSpec | None = None
+    hda: HdaSpec | None = None
 
 
 class Scenario(_Strict):
@@ -487,6 +624,9 @@ class Scenario(_Strict):
     events: list[EventSpec] = []
     flight_software: FlightSoftwareSpec | None = None
     sensors: SensorsSpec = SensorsSpec()
+    terrain: TerrainSpec | None = None
+    descent_engines: DescentEnginesSpec | None = None
+    landing_gear: LandingGearSpec | None = None
     #: where relative file paths in the scenario are resolved (set by load_scenario)
     base_dir: str = "."
 
@@ -664,6 +804,35 @@ def check_references(sc: Scenario, source: str) -> None:
         if enable is not None and enable not in events:
             errs.append(f"sensors.radar.enable_after_event: value {enable!r}: unknown event; "
                         f"known: {sorted(events)}")
+    if sc.sensors.lidar is not None:
+        need_body("sensors.lidar.body", sc.sensors.lidar.body)
+        enable = sc.sensors.lidar.enable_after_event
+        if enable is not None and enable not in events:
+            errs.append(f"sensors.lidar.enable_after_event: value {enable!r}: unknown event; "
+                        f"known: {sorted(events)}")
+        if sc.terrain is None:
+            errs.append("sensors.lidar: a lidar needs a 'terrain' section to look at")
+    if sc.descent_engines is not None:
+        need_body("descent_engines.body", sc.descent_engines.body)
+    if sc.landing_gear is not None:
+        need_body("landing_gear.body", sc.landing_gear.body)
+    for k, ev in enumerate(sc.events):
+        tc = ev.when.terrain_contact
+        if tc is not None:
+            need_body(f"events[{k}] (name: {ev.name}).when.terrain_contact.body", tc.body)
+            if sc.landing_gear is None or sc.landing_gear.body != tc.body:
+                errs.append(f"events[{k}] (name: {ev.name}).when.terrain_contact: needs a "
+                            f"'landing_gear' section for body {tc.body!r}")
+    fs = sc.flight_software
+    if fs is not None and fs.powered_descent is not None:
+        if sc.descent_engines is None:
+            errs.append("flight_software.powered_descent: needs a 'descent_engines' section")
+        if sc.terrain is None:
+            errs.append("flight_software.powered_descent: needs a 'terrain' section (the site)")
+        if fs.lander_body is None:
+            errs.append("flight_software.powered_descent: needs flight_software.lander_body")
+    if fs is not None and fs.hda is not None and sc.sensors.lidar is None:
+        errs.append("flight_software.hda: needs a lidar (sensors.lidar)")
     for p_i, ph in enumerate(sc.integration.phase_steps):
         if ph.after_event not in events:
             errs.append(f"integration.phase_steps[{p_i}].after_event: value {ph.after_event!r}: "

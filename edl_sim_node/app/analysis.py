@@ -21,7 +21,13 @@ Each key appears when the scenario has the events / bodies it needs, so any scen
   line stretch) and opening peak (largest force in the 5 s after line stretch) from the recorded
   history, and the triple / single riser ratio at the opening peak.
 * ``miss_distance_at_mortar_fire_m``: guidance range-to-go and crossrange at mortar fire combined.
-* ``end``: lander altitude AGL and time at ``lander_500m_agl``.
+* ``end``: lander altitude AGL and time at ``lander_500m_agl`` (the end of the paper's run).
+* ``touchdown``: the landed-safely verdict of ``hda_plant.TerrainContact`` (velocity, tilt,
+  slope, largest rock, distance to the nominal target and to the selected site, safe).
+* ``hda``: sites that reached the descent guidance (count, the lander's AGL at the first, the
+  final site's distance from the nominal target); ``propellant_used_kg`` of the descent engines.
+* ``clearance`` also covers a canopy cut loose from a body (``<body>-<canopy>`` from the
+  release event on, the body possibly landed: the canopy may still come down on it).
 """
 
 from __future__ import annotations
@@ -32,7 +38,13 @@ from typing import Any
 import numpy as np
 
 from edl_sim_node.app.flight_loop import FlightSoftware
-from edl_sim_node.dynamics.layout import FO_ALPHA, FO_ALPHA_TOTAL, FO_BETA, STATE_SIZE
+from edl_sim_node.dynamics.layout import (
+    FO_ALPHA,
+    FO_ALPHA_TOTAL,
+    FO_ALT_AGL,
+    FO_BETA,
+    STATE_SIZE,
+)
 from edl_sim_node.dynamics.simulator import EventRecord, Simulator
 
 
@@ -51,6 +63,10 @@ class MissionAnalysis:
                          for b in (bc, bh))
             if bc.geometry_radius_m and bh.geometry_radius_m and not canopy:
                 self.pairs.append((host, child, _bounding(bc) + _bounding(bh)))
+        #: canopies let go by an event that cuts their lines at a body: (event, body, canopy)
+        self.releases = _released_canopies(m)
+        #: site changes relayed to the descent: (t, lander AGL, site E)
+        self.sites: list[tuple[float, float, tuple[float, ...]]] = []
         self.clear: dict[str, dict[str, Any]] = {}
         self.t: list[float] = []
         self.alpha: dict[str, list[float]] = {b.name: [] for b in m.bodies}
@@ -87,8 +103,14 @@ class MissionAnalysis:
                                         else np.nan)
             self.beta[b.name].append(float(flight[b.index, FO_BETA]) if free else np.nan)
         self.tension.append(geom[:, 2].copy())
-        for host, child, rad in self.pairs:
-            if sim.status[host] != "free" or sim.status[child] != "free":
+        pairs = list(self.pairs)
+        for event, body, canopy, rad in self.releases:
+            # a landed (retired) body stays where it is: the canopy may still come down on it
+            if event in sim.fired and sim.status[canopy] == "free":
+                pairs.append((body, canopy, rad))
+        for host, child, rad in pairs:
+            if sim.status[child] != "free" or (
+                    sim.status[host] != "free" and (host, child, rad) in self.pairs):
                 continue
             ph, _ = sim.point_state(host, sim.model.bodies[sim.body_index(host)]
                                     .geometry_center_B_m)
@@ -154,6 +176,8 @@ class MissionAnalysis:
         ):
             if chute in self.alpha_t and t0_name in ev:
                 t1 = ev[t1_name].time_s if t1_name in ev else math.inf
+                if chute == "subsonic_chute" and "chute_cutoff" in ev:
+                    t1 = min(t1, ev["chute_cutoff"].time_s)
                 sel = (t >= ev[t0_name].time_s + delay) & (t <= t1)
                 a = np.array(self.alpha[chute])[sel]
                 b = np.array(self.beta[chute])[sel]
@@ -181,6 +205,43 @@ class MissionAnalysis:
             e = ev["lander_500m_agl"]
             out["end"] = {"lander_altitude_agl_m": e.state.get("altitude_agl_m"),
                           "time_from_entry_s": (e.time_s - t_ei) if t_ei is not None else None}
+        out.update(self._descent())
+        return out
+
+    def note_site(self, t_s: float, site_E_m: tuple[float, ...], lander: str) -> None:
+        """A new site reached the descent guidance (batch and SIL call this alike)."""
+        if self.sites and self.sites[-1][2] == tuple(site_E_m):
+            return
+        flight, _, _ = self.sim.outputs()
+        agl = float(flight[self.sim.body_index(lander), FO_ALT_AGL])
+        self.sites.append((t_s, agl, tuple(site_E_m)))
+
+    def _descent(self) -> dict[str, Any]:
+        """``touchdown``, ``hda``, ``propellant_used_kg`` (docs/hda_descent.md)."""
+        out: dict[str, Any] = {}
+        plant = getattr(self.fsw, "hda_plant", None)
+        if plant is None:
+            return out
+        if plant.contact is not None:
+            td = plant.contact.summary()
+            out["touchdown"] = td
+            if td is not None and self.sites:
+                s = self.sites[-1][2]
+                p = td["position_E_m"]
+                td["distance_to_selected_site_m"] = float(math.hypot(p[0] - s[0], p[1] - s[1]))
+        if plant.engine is not None:
+            eng = plant.engine.summary()
+            out["propellant_used_kg"] = eng["propellant_used_kg"]
+            out["descent_engines"] = eng
+        if getattr(self.fsw, "hda_enabled", None) is not None:
+            final = self.sites[-1][2] if self.sites else None
+            out["hda"] = {
+                "enabled": bool(self.fsw.hda_enabled),  # type: ignore[union-attr]
+                "sites_selected": len(self.sites),
+                "final_divert_m": float(math.hypot(final[0], final[1])) if final else 0.0,
+                "first_selection_altitude_agl_m": self.sites[0][1] if self.sites else None,
+                "selections": [{"time_s": t, "altitude_agl_m": h, "site_E_m": list(site)}
+                               for t, h, site in self.sites]}
         return out
 
     def _loads(self, t: np.ndarray, ev: dict[str, EventRecord]) -> dict[str, Any]:
@@ -206,6 +267,34 @@ class MissionAnalysis:
             ratios = [float(T[sel[i_op], j] / Ts[i_op]) for j in triples]
             out["supersonic_single_riser"]["triple_to_single_ratio_at_opening"] = ratios
         return out
+
+
+def _released_canopies(m: Any) -> list[tuple[str, str, str, float]]:
+    """(event, body, canopy, radii sum) for every event that deactivates lines between a body
+    with geometry and a point-mass confluence whose other lines lead to an inflating canopy."""
+    out: list[tuple[str, str, str, float]] = []
+    lp_ends = {}
+    for j, ln in enumerate(m.scenario.lines):
+        lp_ends[ln.name] = (ln.a.body, ln.b.body)
+    for e in m.scenario.events:
+        for act in e.actions:
+            if act.deactivate_line is None:
+                continue
+            a, b = lp_ends[act.deactivate_line]
+            for body, conf in ((a, b), (b, a)):
+                bb = m.bodies[m.body_index[body]]
+                if not bb.geometry_radius_m:
+                    continue
+                for ln in m.scenario.lines:
+                    if conf in (ln.a.body, ln.b.body) and body not in (ln.a.body, ln.b.body):
+                        canopy = ln.b.body if ln.a.body == conf else ln.a.body
+                        cb = m.bodies[m.body_index[canopy]]
+                        if cb.geometry_radius_m and cb.aero is not None \
+                                and cb.aero.inflation_duration_s is not None:
+                            item = (e.name, body, canopy, _bounding(bb) + _bounding(cb))
+                            if item not in out:
+                                out.append(item)
+    return out
 
 
 def _bounding(b: Any) -> float:

@@ -49,6 +49,8 @@ def run_model(
             (out_dir / "fsw_config.json").write_text(json.dumps(fsw.config_dict))
         recorder = BagRecorder(sim, out_dir / "bag", custom_data={"scenario": sc.name}, fsw=fsw)
     analysis = MissionAnalysis(sim, fsw)
+    if fsw is not None:
+        fsw.site_listeners.append(analysis.note_site)
     end = sc.integration.end_time_s
     bar = None
     if progress and sys.stderr.isatty():

@@ -34,6 +34,7 @@ from edl_sim_node.environment.gravity import gravity_accel_N
 from gnc_nodes.entry_reference import EntryInterfaceState
 from gnc_nodes.fsw import (
     ControllerTask,
+    DescentFsw,
     FswConfig,
     GuidanceTask,
     NavFrame,
@@ -41,6 +42,7 @@ from gnc_nodes.fsw import (
 )
 from gnc_nodes.phase_plane import PhasePlaneAxisConfig, msl_entry_axis_configs
 from msgs_config.scenario import FlightSoftwareSpec, RadarSpec
+from sensors_hda.hda import HdaConfig, HdaTask
 from sensors_hda.radar import DopplerRadar, RadarConfig, measure_from_truth
 
 
@@ -137,7 +139,8 @@ def build_fsw_config(sim: Simulator, spec: FlightSoftwareSpec) -> dict[str, Any]
                       "subsonic_deploy_mach": s.subsonic_deploy_mach,
                       "backshell_separation_delay_s": s.backshell_separation_delay_s,
                       "heat_shield_jettison_delay_s": s.heat_shield_jettison_delay_s,
-                      "chute_cutoff_altitude_m": s.chute_cutoff_altitude_m},
+                      "chute_cutoff_altitude_m": s.chute_cutoff_altitude_m,
+                      "powered_descent_delay_s": s.powered_descent_delay_s},
         "guidance": {
             "vehicle": {"mass_kg": float(sim.bp[i, BP_MASS]), "area_m2": b.aero.area_m2,
                         "mach": mach.tolist(), "drag_coefficient": CD.tolist(),
@@ -160,11 +163,78 @@ def build_fsw_config(sim: Simulator, spec: FlightSoftwareSpec) -> dict[str, Any]
                       "every": max(1, round(r.controller_hz / radar.rate_hz))}
     d["lander_body"] = spec.lander_body
     d["handover_event"] = spec.handover_event
+    d.update(descent_fsw_config(sim, spec))
     gt = GuidanceTask(FswConfig.from_dict(d))
     d["target"] = {"latitude_rad": gt.guidance.target_latitude_geocentric_rad,
                    "longitude_rad": gt.guidance.target_longitude_rad,
                    "range_radius_m": gt.reference.range_radius_m}
     return d
+
+
+def descent_fsw_config(sim: Simulator, spec: FlightSoftwareSpec) -> dict[str, Any]:
+    """The ``site``, ``descent``, ``lidar`` and ``hda`` keys of the flight-software dict.
+
+    The descent software knows the lander's own mass and inertia (after heat-shield jettison),
+    the engines (count, thrust, minimum throttle, Isp, axis, torque authority) and the effective
+    gravity at the site ``g = -(g_N + omega x (omega x r)) . up`` (J2 model, constant over the
+    descent); the hazard detection knows the lidar mount relative to the lander's c.g.
+    """
+    from edl_sim_node.app.hda_plant import lander_mass_props, site_frame_from_scenario
+
+    sc = sim.model.scenario
+    out: dict[str, Any] = {}
+    lidar = sc.sensors.lidar
+    if lidar is not None:
+        out["lidar"] = {"every": max(1, round(spec.rates.controller_hz / lidar.rate_hz))}
+    pd = spec.powered_descent
+    if pd is None or sc.descent_engines is None or spec.lander_body is None:
+        return out
+    ep = sim.model.ep
+    om = float(ep[EP_OMEGA])
+    site = site_frame_from_scenario(sc, om)
+    r_site_N = site.position_N(0.0, np.zeros(3))
+    g_N = gravity_accel_N(r_site_N, ep[EP_GM], ep[EP_J2], ep[EP_REQ])
+    w = np.array([0.0, 0.0, om])
+    g_eff = g_N - np.cross(w, np.cross(w, r_site_N))
+    up_N = site.R_EN(0.0).T @ np.array([0.0, 0.0, 1.0])
+    eng = sc.descent_engines
+    mass, inertia = lander_mass_props(sim, spec.lander_body)
+    out["site"] = site.as_dict()
+    out["descent"] = {
+        "guidance": {"engine_count": eng.engine_count,
+                     "engine_thrust_max_N": eng.thrust_per_engine_N,
+                     "min_throttle": eng.min_throttle, "isp_s": eng.isp_s,
+                     "gravity_mps2": float(-(g_eff @ up_N)),
+                     "terminal_height_m": pd.terminal_height_m,
+                     "terminal_speed_mps": pd.terminal_speed_mps,
+                     "terminal_kp_per_s": pd.terminal_kp_per_s,
+                     "terminal_kv_per_s": pd.terminal_kv_per_s,
+                     "peak_throttle": pd.peak_throttle, "t_go_max_s": pd.t_go_max_s,
+                     "touchdown_height_m": -1.0e9},  # engines off at the touchdown event
+        "mass_kg": mass, "inertia_diag_kg_m2": inertia,
+        "thrust_axis_B": list(eng.thrust_axis_B), "max_torque_Nm": list(eng.max_torque_Nm),
+        "divert_tilt_rad": math.radians(pd.divert_tilt_deg),
+        "divert_duration_s": pd.divert_duration_s, "divert_throttle": pd.divert_throttle,
+        "natural_frequency_radps": pd.attitude.natural_frequency_radps,
+        "damping_ratio": pd.attitude.damping_ratio,
+        "retarget_threshold_m": spec.hda.retarget_threshold_m if spec.hda else 1.0,
+    }
+    h = spec.hda
+    if h is not None and lidar is not None:
+        b = sim.model.bodies[sim.body_index(lidar.body)]
+        out["hda"] = {
+            "enabled": h.enabled, "map_size_m": h.map_size_m, "cell_m": h.cell_m,
+            "hazard": {"slope_max_deg": h.slope_max_deg, "roughness_max_m": h.roughness_max_m,
+                       "footprint_diameter_m": h.footprint_m, "pad_count": h.pad_count,
+                       "pad_diameter_m": h.pad_diameter_m, "min_coverage": h.min_coverage},
+            "weights": {"distance_scale_m": h.distance_scale_m},
+            "selection_altitudes_m": list(h.selection_altitudes_m),
+            "boresight_B": list(lidar.boresight_B), "column_axis_B": list(lidar.column_axis_B),
+            # relative to the navigated point, the lander's own c.g.
+            "position_B_m": [float(x) for x in np.asarray(lidar.position_B_m)
+                             - b.props.cg_B_m],
+        }
+    return out
 
 
 class RadarUnit:
@@ -224,6 +294,20 @@ class FlightSoftware:
         self.radar = RadarUnit(sim, radar) if radar is not None else None
         #: called with (t_ns, measurement, powered) at every radar frame (the recorder)
         self.radar_listeners: list[Any] = []
+        self.hda_plant = HdaPlant.build(sim, self.config_dict)
+        self.descent = DescentFsw(self.cfg) if "descent" in self.config_dict else None
+        self.hda = (HdaTask(HdaConfig.from_dict(self.config_dict["hda"]))
+                    if "hda" in self.config_dict else None)
+        self.site_E_m: tuple[float, ...] = ()
+        self._relayed: tuple[float, ...] = ()
+        self.hda_enabled = bool(self.config_dict["hda"]["enabled"]) if self.hda else None
+        #: called with (t_s, site_E_m, lander body) when a new site reaches the descent
+        self.site_listeners: list[Any] = []
+        #: called with (t_ns, points_S) at every lidar frame, (t_ns, HdaTask) after each
+        #: selection and at every lidar frame, (t_ns, EngineCommand) every descent frame
+        self.lidar_listeners: list[Any] = []
+        self.hda_listeners: list[Any] = []
+        self.descent_listeners: list[Any] = []
         #: called with (t_ns, nav, guidance values or None, rcs values) every frame (recorder)
         self.frame_listeners: list[Any] = []
 
@@ -242,9 +326,27 @@ class FlightSoftware:
         self.frame += 1
         events = tuple(self._pending)
         self._pending.clear()
-        if sim.status.get(self.body) != "free":
+        nb = nav_body(sim, self.config_dict)
+        if sim.status.get(nb) != "free":
             return
-        nav = navigate(sim, nav_body(sim, self.config_dict), k, events)
+        plant = self.hda_plant
+        if plant is not None:
+            plant.frame_start()
+            if sim.status.get(nb) != "free":  # touched down at this frame's contact update
+                return
+        nav = navigate(sim, nb, k, events)
+        if self.site_E_m:
+            nav = dc_replace(nav, site_E_m=self.site_E_m)
+            if self.site_E_m != self._relayed:
+                self._relayed = self.site_E_m
+                for fn in self.site_listeners:
+                    fn(nav.t_s, self.site_E_m, nb)
+        cloud = None
+        if plant is not None and plant.lidar_due(k, self.cfg.lidar_every):
+            cloud = plant.lidar_frame()
+            nav = dc_replace(nav, lidar_frame=True)
+            for fn in self.lidar_listeners:
+                fn(round(sim.t * 1e9), cloud)
         if (self.radar is not None and self.cfg.radar_every and k % self.cfg.radar_every == 0
                 and self.radar.available()):
             truth = self.radar.truth()
@@ -262,7 +364,20 @@ class FlightSoftware:
         self.guidance_task.step(nav)
         bank = self.guidance_task.command.bank_rad if self.guidance_task.command else 0.0
         torque = self.controller_task.step(nav, bank)
-        sim.extM_B[sim.body_index(self.body)] = torque
+        if sim.status.get(self.body) == "free":
+            sim.extM_B[sim.body_index(self.body)] = torque
+        if self.descent is not None:
+            if cloud is not None and self.hda is not None:
+                site = hda_frame(self.hda, self.descent, nav, cloud)
+                if site is not None:
+                    self.site_E_m = site
+                for fn in self.hda_listeners:
+                    fn(round(sim.t * 1e9), self.hda, self.site_E_m)
+            cmd = self.descent.step(nav)
+            if plant is not None and plant.engine is not None:
+                plant.engine.apply(cmd.thrust_N, cmd.torque_B_Nm)
+            for fn in self.descent_listeners:
+                fn(round(sim.t * 1e9), cmd)
         if self.frame_listeners:
             t_ns = round(nav.t_s * 1e9)
             g = self.guidance_task.values() if self.guidance_task.due(k) else None
@@ -275,6 +390,65 @@ class FlightSoftware:
 
     def rcs_values(self) -> list[float]:
         return self.controller_task.values()
+
+
+def hda_frame(hda: HdaTask, descent: DescentFsw, nav: NavFrame, cloud: np.ndarray
+              ) -> tuple[float, float, float] | None:
+    """One lidar frame into hazard detection with the navigated pose; the newly selected site
+    (E) or None. The SIL hazard node runs exactly this."""
+    r, v, R = descent.pose_E(nav)
+    hda.add_cloud(cloud, r, R)
+    site = hda.update(nav.t_s, r, v)
+    return None if site is None else (site.x_m, site.y_m, site.z_m)
+
+
+class HdaPlant:
+    """Plant units of the descent: terrain contact, lidar, engines (edl_sim_node.app.hda_plant)."""
+
+    def __init__(self, sim: Simulator, contact: Any, lidar: Any, engine: Any, dem: Any,
+                 site: Any) -> None:
+        self.sim, self.contact, self.lidar, self.engine = sim, contact, lidar, engine
+        self.dem, self.site = dem, site
+
+    @classmethod
+    def build(cls, sim: Simulator, cfg: dict[str, Any]) -> HdaPlant | None:
+        from edl_sim_node.app.hda_plant import (
+            EngineUnit,
+            LidarUnit,
+            TerrainContact,
+            load_terrain,
+            site_frame_from_scenario,
+        )
+
+        sc = sim.model.scenario
+        if sc.terrain is None:
+            return None
+        site = site_frame_from_scenario(sc, float(sim.model.ep[EP_OMEGA]))
+        dem = load_terrain(sc.terrain, sc.base_dir)
+        contact = (TerrainContact(sim, sc.landing_gear, site, dem)
+                   if sc.landing_gear is not None else None)
+        lidar = LidarUnit(sim, sc.sensors.lidar, site, dem) if sc.sensors.lidar else None
+        engine = EngineUnit(sim, sc.descent_engines) if sc.descent_engines else None
+        return cls(sim, contact, lidar, engine, dem, site)
+
+    def frame_start(self) -> None:
+        """Keep the contact heights current (may fire the touchdown event)."""
+        if self.contact is not None:
+            self.contact.update()
+
+    def lidar_due(self, k: int, every: int) -> bool:
+        lu = self.lidar
+        return (lu is not None and every > 0 and k % every == 0 and lu.available()
+                and lu.powered())
+
+    def lidar_frame(self) -> np.ndarray:
+        """Points (sensor frame) of a lidar frame taken now from the true pose."""
+        from edl_sim_node.app.hda_plant import lidar_frame_from_truth
+
+        assert self.lidar is not None
+        f = lidar_frame_from_truth(self.lidar.lidar, self.dem, self.lidar.truth())
+        assert f is not None
+        return np.asarray(f.points_S)
 
 
 def nav_body(sim: Simulator, cfg: dict[str, Any]) -> str:

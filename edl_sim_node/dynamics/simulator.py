@@ -142,6 +142,8 @@ class Simulator:
         self.bI = np.zeros((nb, 3, 3))
         self.bIinv = np.zeros((nb, 3, 3))
         self.lp = model.lp0.copy()
+        #: c.g. altitude AGL at which each terrain_contact event fires (set_contact_height)
+        self.contact_height_m: dict[str, float] = {}
         self.extF_N = np.zeros((nb, 3))
         self.extM_B = np.zeros((nb, 3))
         self._wF = np.zeros((nb, 3))
@@ -368,6 +370,8 @@ class Simulator:
                 names.append(th.body)
         if w.state is not None:
             names.append(w.state.body)
+        if w.terrain_contact is not None:
+            names.append(w.terrain_contact.body)
         if w.distance_m is not None:
             names += [w.distance_m.body_a, w.distance_m.body_b]
         for th in (w.line_length_m, w.line_tension_N):
@@ -413,6 +417,14 @@ class Simulator:
                 i = self.body_index(th.body)
                 row[CP_KIND], row[CP_BODY] = CK_STATE, i
                 row[CP_INDEX] = STATE_SIZE * i + STATE_COMPONENTS.index(th.component)
+            if w.terrain_contact is not None:
+                # h_AGL(c.g.) - h_contact: the contact height is set by the terrain model
+                # (set_contact_height), initially the reference ground under the c.g.
+                row[CP_KIND] = CK_ALTITUDE_AGL
+                row[CP_BODY] = self.body_index(w.terrain_contact.body)
+                row[CP_VALUE] = self.contact_height_m.get(ev.name, 0.0)
+                row[CP_DIR], row[CP_ARMED] = -1.0, 1.0
+                return
             assert th is not None
             if th.below is not None:
                 row[CP_VALUE], row[CP_DIR] = th.below, -1.0
@@ -438,6 +450,38 @@ class Simulator:
                     again = True
                     break
         return out
+
+    # ------------------------------------------------------------------ terrain, propellant
+    def set_contact_height(self, event: str, height_m: float) -> list[EventRecord]:
+        """Set the c.g. altitude above the reference ground at which the ``terrain_contact``
+        event ``event`` fires (``max_k (h_terrain(pad_k) - dz_k)`` over the pads, computed by
+        the plant's terrain model between steps); fires it now if the body is already at or
+        below it (the terrain rose under the lander between two updates)."""
+        self.contact_height_m[event] = float(height_m)
+        k = self._event_index[event]
+        if self.cp[k, CP_ARMED] < 0.5 or event in self.fired:
+            return []
+        self.cp[k, CP_VALUE] = float(height_m)
+        if crossing_value(self.t, self.y, k, self.P, self.cp) <= 0.0:
+            return self._fire(k, "immediate") + self._fire_immediate()
+        return []
+
+    def consume_mass(self, name: str, dm_kg: float) -> None:
+        """Remove propellant ``dm_kg`` from a free body, at its c.g. (the c.g. and the velocity
+        are unchanged; the inertia is scaled by ``m_new / m_old``: the propellant is taken as
+        distributed like the body's mass; docs/hda_descent.md). The thrust that expelled it is
+        an external force of the caller."""
+        i = self.body_index(name)
+        if self.status[name] != "free":
+            raise SimulationError(f"consume_mass: body {name!r} is {self.status[name]}")
+        m = float(self.bp[i, BP_MASS])
+        if not 0.0 <= dm_kg < m:
+            raise SimulationError(f"consume_mass: cannot take {dm_kg} kg from {name!r} ({m} kg)")
+        f = (m - dm_kg) / m
+        self.bp[i, BP_MASS] = m - dm_kg
+        if self.bp[i, BP_SIX_DOF] > 0.5:
+            self.bI[i] *= f
+            self.bIinv[i] /= f
 
     # ------------------------------------------------------------------ events
     def command(self, name: str) -> list[EventRecord]:

@@ -14,8 +14,10 @@
 # until the subsonic lines are taut (line_stretch_subsonic), when the bag is cut from the
 # backshell and the canopy inflates.
 name: msl_nominal
-description: MSL entry, supersonic DGB and subsonic parachute phases to 500 m AGL, flown by
-  Apollo-derived entry guidance and a phase-plane RCS controller; separated bodies to impact.
+description: MSL entry, supersonic DGB and subsonic parachute phases, chute cut-off, powered
+  descent with hazard detection and avoidance to touchdown, flown by Apollo-derived entry
+  guidance, a phase-plane RCS controller, ZEM/ZEV descent guidance and lidar HDA; separated
+  bodies to impact.
 environment:
   gravity: j2
   planet_rotation: true
@@ -207,17 +209,32 @@ events:
       - set_aero: {body: lander, table: lander_alone, reference_diameter_m: 2.8,
                    moment_reference_m: [0.0, 0.0, 0.0]}
   - name: chute_cutoff
-    # flight software: radar altitude <= chute_cutoff_altitude_m (sequencer). The lander keeps
-    # its chute in this scenario (powered descent and HDA: not modelled yet); the event records
-    # the decision and the truth altitude at which it was taken.
+    # flight software: radar altitude <= chute_cutoff_altitude_m (sequencer); the lander lets
+    # go of the subsonic chute: its triple risers are cut at the lander (chute, confluence and
+    # single riser fly on)
     when: {command: sequencer}
     trigger_body: lander
+    actions:
+      - deactivate_line: subsonic_triple_riser_1
+      - deactivate_line: subsonic_triple_riser_2
+      - deactivate_line: subsonic_triple_riser_3
   - name: lander_500m_agl
+    # the end of the paper's lander segment (its POST II run stopped here); ours flies on
     when: {altitude_agl_m: {body: lander, below: 500.0}}
+  - name: powered_descent_start
+    # flight software: powered_descent_delay_s after chute_cutoff (descent engines on)
+    when: {command: sequencer}
+    trigger_body: lander
+  - name: touchdown
+    # the lowest footpad touches the terrain (landing_gear, terrain); verdict in the summary
+    when: {terrain_contact: {body: lander}}
+    actions:
+      - retire: lander
+  - name: subsonic_chute_impact
+    when: {altitude_agl_m: {body: subsonic_chute, below: 0.0}}
     actions:
       - retire: subsonic_confluence
       - retire: subsonic_chute
-      - retire: lander
   - name: backshell_impact
     when: {altitude_agl_m: {body: backshell, below: 0.0}}
     actions:
@@ -235,6 +252,39 @@ sensors:
     rate_hz: 20.0
     max_range_m: 6000.0
     seed: 1
+  lidar:   # flash lidar on the lander's heat-shield face, looking down (+x_B): hazard detection
+    body: lander
+    enable_after_event: heat_shield_jettison
+    rate_hz: 5.0
+    n_rows: 128
+    n_cols: 128
+    fov_deg: 15.0
+    max_range_m: 1500.0
+    range_sigma_m: 0.05
+    seed: 2
+    position_B_m: [0.6, 0.0, 0.0]
+terrain:
+  # the landing site: ~190 m east-north-east of the point under the lander at chute cut-off
+  # in this scenario (so the powered descent diverts); a seeded synthetic DEM around it
+  site: {latitude_deg: -5.6272, longitude_deg: 140.9985}
+  synthetic: {seed: 7, size_m: 1024.0, posting_m: 0.5, rock_abundance: 0.08,
+              crater_density_per_km2: 200.0, regional_slope_deg: 2.0, roughness_m: 0.05}
+descent_engines:   # our choices after the MSL descent stage (docs/hda_descent.md)
+  body: lander
+  engine_count: 8
+  thrust_per_engine_N: 3100.0
+  min_throttle: 0.1
+  isp_s: 220.0
+  propellant_kg: 400.0
+  thrust_axis_B: [-1.0, 0.0, 0.0]
+  max_torque_Nm: [4000.0, 4000.0, 4000.0]
+landing_gear:
+  body: lander
+  pad_count: 4
+  pad_ring_radius_m: 1.5
+  pad_x_m: 1.0
+  limits: {vertical_speed_mps: 1.0, horizontal_speed_mps: 0.5, tilt_deg: 15.0, slope_deg: 15.0,
+           rock_height_m: 0.4}
 flight_software:
   vehicle_body: backshell
   lander_body: lander
@@ -243,9 +293,15 @@ flight_software:
   rates: {guidance_hz: 1.0, controller_hz: 40.0, sequencer_hz: 40.0}
   sequencer: {guidance_start_drag_mps2: 1.96, mortar_fire_mach: 2.2, subsonic_deploy_mach: 0.8,
               backshell_separation_delay_s: 0.0, heat_shield_jettison_delay_s: 3.0,
-              chute_cutoff_altitude_m: 600.0}
+              chute_cutoff_altitude_m: 600.0, powered_descent_delay_s: 1.0}
   guidance: {final_velocity_mps: 515.0, reference_bank_deg: 50.0, prebank_deg: 75.0,
              overcontrol_gain: 4.0, heading_alignment_velocity_mps: 1100.0,
              bank_rate_limit_deg_per_s: 20.0}
   controller: {mode: bank_only, deadband_deg: 2.0, rate_limit_deg_per_s: 20.0, thrust_N: 300.0,
                moment_arm_m: 2.0, jets_per_direction: 2, isp_s: 220.0}
+  powered_descent: {divert_tilt_deg: 20.0, divert_duration_s: 3.0, divert_throttle: 0.8,
+                    terminal_height_m: 10.0, terminal_speed_mps: 0.75, peak_throttle: 0.85,
+                    attitude: {natural_frequency_radps: 4.0, damping_ratio: 0.8}}
+  hda: {enabled: true, map_size_m: 160.0, cell_m: 0.5, footprint_m: 5.0, pad_diameter_m: 0.5,
+        pad_count: 4, slope_max_deg: 10.0, roughness_max_m: 0.25, min_coverage: 0.9,
+        selection_altitudes_m: [500.0, 300.0, 150.0]}

@@ -1,0 +1,221 @@
+"""Powered-descent flight software: backshell-avoidance divert, ZEM/ZEV approach to the selected
+site, constant-velocity terminal descent, and the thrust-vector attitude control of the lander.
+
+Flight software (no plant, sensor or ROS imports). Called every controller frame with the
+navigated state of the lander in the site frame E (``msgs_config.site_frame``) and the site
+currently selected by hazard detection; returns the engine command held over the frame.
+
+Phases (``DESCENT_PHASE_CODES`` of ``msgs_config.topics``):
+
+``coast``
+    before the ``powered_descent_start`` event is reported: engines off.
+``divert``
+    for ``divert_duration_s`` from the start: thrust ``divert_throttle`` x T_max tilted by
+    ``divert_tilt_deg`` from the vertical toward the horizontal unit vector ``d``: away from the
+    released parachute, which trails above and drifts with the wind like the lander did, so any
+    horizontal direction moves the lander out from under it; we take the direction to the site
+    when it is more than 10 m away horizontally, else the horizontal ground velocity, else east
+    (MSL flew its backshell-avoidance divert the same way: a fixed-duration tilted burn right
+    after separation; Prakash et al., "Mars Science Laboratory Entry, Descent, and Landing System
+    Overview", IEEE Aerospace 2008).
+``approach`` / ``terminal``
+    :class:`gnc_nodes.powered_descent.PoweredDescentGuidance` (ZEM/ZEV to 10 m above the site,
+    then 0.75 m/s straight down), retargeted whenever the site moves by more than
+    ``retarget_threshold_m``.
+``touchdown``
+    from the reported ``touchdown`` event: engines off.
+
+Thrust-vector scheme (documented choice, after MSL's descent stage, which steered with
+differential throttling of its fixed engines): the engines are fixed in the body and thrust
+along ``a_B`` (``thrust_axis_B``, -x_B: the heat-shield side points down). The commanded thrust
+vector ``T_E`` sets the magnitude ``|T_E|`` (clamped to [min_throttle, 1] T_max) and the desired
+direction ``u_E = T_E / |T_E|``. The attitude controller turns ``a_B`` onto ``u``:
+
+    u_B = R_BE u_E,  e_B = a_B x u_B,  theta = atan2(|e_B|, a_B . u_B),  n_B = e_B / |e_B|
+    M_B = K_p theta n_B - K_d omega_B,   K_p = I w_n^2,  K_d = 2 zeta w_n I   (per axis)
+
+clamped per axis to the torque authority (quaternion-feedback eigenaxis control, Wie, "Space
+Vehicle Dynamics and Control", 2nd ed., sec. 7.3; roll about a_B is only rate-damped). The
+actual thrust follows the body axis, so an attitude lag is an acceleration error that the
+ZEM/ZEV feedback corrects. The flight software's mass estimate integrates its own commanded
+mass flow ``mdot = |T| / (Isp g0)`` from the configured mass at the start of the descent.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from gnc_nodes.powered_descent import G0_MPS2, PoweredDescentConfig, PoweredDescentGuidance
+
+PHASES = ("coast", "divert", "approach", "terminal", "touchdown")
+START_EVENT = "powered_descent_start"
+TOUCHDOWN_EVENT = "touchdown"
+
+
+@dataclass(frozen=True)
+class DescentConfig:
+    """Everything the descent task is configured with (plain data, see ``from_dict``)."""
+
+    guidance: PoweredDescentConfig
+    mass_kg: float
+    inertia_diag_kg_m2: tuple[float, float, float]
+    thrust_axis_B: tuple[float, float, float] = (-1.0, 0.0, 0.0)
+    max_torque_Nm: tuple[float, float, float] = (1500.0, 1500.0, 1500.0)
+    divert_tilt_rad: float = math.radians(20.0)
+    divert_duration_s: float = 3.0
+    divert_throttle: float = 0.8
+    natural_frequency_radps: float = 2.0
+    damping_ratio: float = 0.9
+    retarget_threshold_m: float = 1.0
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> DescentConfig:
+        g = dict(d["guidance"])
+        return cls(guidance=PoweredDescentConfig(**g), mass_kg=float(d["mass_kg"]),
+                   inertia_diag_kg_m2=tuple(d["inertia_diag_kg_m2"]),  # type: ignore[arg-type]
+                   thrust_axis_B=tuple(d["thrust_axis_B"]),  # type: ignore[arg-type]
+                   max_torque_Nm=tuple(d["max_torque_Nm"]),  # type: ignore[arg-type]
+                   divert_tilt_rad=float(d["divert_tilt_rad"]),
+                   divert_duration_s=float(d["divert_duration_s"]),
+                   divert_throttle=float(d["divert_throttle"]),
+                   natural_frequency_radps=float(d["natural_frequency_radps"]),
+                   damping_ratio=float(d["damping_ratio"]),
+                   retarget_threshold_m=float(d["retarget_threshold_m"]))
+
+
+@dataclass(frozen=True)
+class EngineCommand:
+    """Held over one frame: total thrust magnitude along the thrust axis and the body torque."""
+
+    thrust_N: float
+    throttle: float
+    thrust_cmd_E_N: np.ndarray
+    torque_B_Nm: np.ndarray
+    mass_flow_kgps: float
+    t_go_s: float
+    phase: str
+    site_E_m: np.ndarray
+    retargets: int
+
+    def values(self) -> list[float]:
+        """``msgs_config.topics.DESCENT_FIELDS`` order."""
+        return [self.thrust_N, self.throttle, *map(float, self.thrust_cmd_E_N),
+                *map(float, self.torque_B_Nm), self.mass_flow_kgps, self.t_go_s,
+                float(PHASES.index(self.phase)), *map(float, self.site_E_m),
+                float(self.retargets)]
+
+
+def attitude_torque_B(a_B: np.ndarray, u_B: np.ndarray, omega_B: np.ndarray,
+                      kp: np.ndarray, kd: np.ndarray, max_torque: np.ndarray
+                      ) -> tuple[np.ndarray, float]:
+    """Eigenaxis PD torque turning body axis ``a_B`` onto ``u_B`` (module docstring), clamped
+    per axis; also returns the pointing error theta [rad]."""
+    a = a_B / np.linalg.norm(a_B)
+    u = u_B / np.linalg.norm(u_B)
+    e = np.cross(a, u)
+    s = float(np.linalg.norm(e))
+    theta = math.atan2(s, float(a @ u))
+    if s > 1e-12:
+        n = e / s
+    elif theta > 1.0:  # anti-parallel: any axis normal to a
+        n = np.cross(a, [0.0, 0.0, 1.0] if abs(a[2]) < 0.9 else [0.0, 1.0, 0.0])
+        n /= np.linalg.norm(n)
+    else:
+        n = np.zeros(3)
+    M = kp * theta * n - kd * omega_B
+    return np.clip(M, -max_torque, max_torque), theta
+
+
+@dataclass
+class DescentTask:
+    """The descent flight software of one run (see module docstring)."""
+
+    cfg: DescentConfig
+    phase: str = "coast"
+    t_start_s: float = math.nan
+    mass_kg: float = 0.0
+    site_E_m: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    divert_dir_E: np.ndarray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0]))
+    guidance: PoweredDescentGuidance | None = None
+    command: EngineCommand | None = None
+    pointing_error_rad: float = 0.0
+    propellant_used_kg: float = 0.0
+
+    def __post_init__(self) -> None:
+        self.mass_kg = self.cfg.mass_kg
+        inertia = np.asarray(self.cfg.inertia_diag_kg_m2, dtype=float)
+        w, z = self.cfg.natural_frequency_radps, self.cfg.damping_ratio
+        self._kp = inertia * w * w
+        self._kd = 2.0 * z * w * inertia
+        self._kp[0] = 0.0  # roll about the thrust axis: rate damping only
+        self._axis = np.asarray(self.cfg.thrust_axis_B, dtype=float)
+        self._axis /= np.linalg.norm(self._axis)
+        self._max_torque = np.asarray(self.cfg.max_torque_Nm, dtype=float)
+
+    @property
+    def active(self) -> bool:
+        return self.phase not in ("coast", "touchdown")
+
+    def set_site(self, site_E_m: np.ndarray) -> bool:
+        """New selected site; True if it moved by more than the retarget threshold."""
+        site = np.asarray(site_E_m, dtype=float)
+        if float(np.linalg.norm(site - self.site_E_m)) <= self.cfg.retarget_threshold_m:
+            return False
+        self.site_E_m = site.copy()
+        if self.guidance is not None:
+            self.guidance.set_site(site)
+        return True
+
+    def step(self, t_s: float, dt_s: float, events: tuple[tuple[str, float], ...],
+             r_E: np.ndarray, v_E: np.ndarray, R_EB: np.ndarray,
+             omega_B: np.ndarray) -> EngineCommand:
+        """Engine command over [t, t + dt) from the navigated state in E."""
+        c = self.cfg
+        names = {n for n, _ in events}
+        if TOUCHDOWN_EVENT in names:
+            self.phase = "touchdown"
+        if self.phase == "coast" and START_EVENT in names:
+            self.phase = "divert" if c.divert_duration_s > 0 else "approach"
+            self.t_start_s = t_s
+            dxy = self.site_E_m[:2] - r_E[:2]
+            if np.linalg.norm(dxy) > 10.0:
+                d = dxy / np.linalg.norm(dxy)
+            elif np.linalg.norm(v_E[:2]) > 0.5:
+                d = v_E[:2] / np.linalg.norm(v_E[:2])
+            else:
+                d = np.array([1.0, 0.0])
+            self.divert_dir_E = np.array([d[0], d[1], 0.0])
+        if self.phase == "divert" and t_s >= self.t_start_s + c.divert_duration_s - 1e-9:
+            self.phase = "approach"
+        t_go = math.nan
+        if self.phase in ("coast", "touchdown"):
+            T_vec = np.zeros(3)
+        elif self.phase == "divert":
+            tilt = c.divert_tilt_rad
+            u = np.array([0.0, 0.0, math.cos(tilt)]) + math.sin(tilt) * self.divert_dir_E
+            T_vec = c.divert_throttle * c.guidance.thrust_max_N * u
+        else:
+            if self.guidance is None:
+                self.guidance = PoweredDescentGuidance(self.site_E_m, c.guidance)
+            cmd = self.guidance.update(t_s, r_E, v_E, self.mass_kg)
+            self.phase = cmd.phase
+            T_vec = cmd.thrust_E_N
+            t_go = cmd.t_go_s
+        T = float(np.linalg.norm(T_vec))
+        torque = np.zeros(3)
+        if T > 0.0:
+            R_BE = np.asarray(R_EB).T
+            torque, self.pointing_error_rad = attitude_torque_B(
+                self._axis, R_BE @ (T_vec / T), np.asarray(omega_B, dtype=float), self._kp,
+                self._kd, self._max_torque)
+        mdot = T / (c.guidance.isp_s * G0_MPS2)
+        self.mass_kg -= mdot * dt_s
+        self.propellant_used_kg += mdot * dt_s
+        retargets = self.guidance.retargets if self.guidance is not None else 0
+        self.command = EngineCommand(T, T / c.guidance.thrust_max_N, T_vec, torque, mdot, t_go,
+                                     self.phase, self.site_E_m.copy(), retargets)
+        return self.command

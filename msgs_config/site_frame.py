@@ -1,0 +1,86 @@
+"""The landing-site frame E (east-north-up at the site) and its relation to the inertial frame N.
+
+Pure numpy, shared by the plant (``edl_sim_node``), the flight software (``gnc_nodes``) and the
+sensors (``sensors_hda``), which may not import each other.
+
+Frames (``docs/conventions.md``): N Mars-centred inertial; P Mars-fixed, coinciding with N at
+t = 0 and rotating at ``omega`` about z, ``r_P = Rz(-omega t) r_N``; E the local tangent frame at
+the site: origin ``r_site_P`` (the site on the reference ground, geodetic latitude / longitude
+at the ground's ellipsoidal height), axes east, north, up (the ellipsoid normal), ``x_E = R_EP
+(x_P - r_site_P)``. Then
+
+    r_E = R_EP (Rz(-omega t) r_N - r_site_P)
+    v_E = R_EP Rz(-omega t) (v_N - omega_vec x r_N)       (velocity relative to the ground)
+    R_EN(t) = R_EP Rz(-omega t)                            (free vectors N -> E)
+
+E is a flat tangent frame: the ground curves away from it by ``d^2 / (2 R)`` (3.7 cm at 500 m
+from the site, 1.5 mm at 100 m), which the terrain model and touchdown ignore (documented in
+``docs/hda_descent.md``). Gravity in E is taken as ``(0, 0, -g)`` by the descent guidance only.
+
+The frame is built from plain numbers (``r_site_P``, ``R_EP``, ``omega``) so that the flight
+software's JSON configuration carries it; the plant builds it from latitude / longitude with
+its own geodesy (``edl_sim_node.app.hda_plant.site_frame_from_geodetic``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+
+def _rz(theta: float) -> np.ndarray:
+    """Active rotation about z: ``[[c, -s, 0], [s, c, 0], [0, 0, 1]]``."""
+    c, s = math.cos(theta), math.sin(theta)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+@dataclass(frozen=True)
+class SiteFrame:
+    """E at the landing site: ``r_site_P_m`` (3,), ``R_EP`` (3, 3), planet rate ``omega``."""
+
+    r_site_P_m: np.ndarray
+    R_EP: np.ndarray
+    omega_radps: float
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> SiteFrame:
+        return cls(np.asarray(d["r_site_P_m"], dtype=float),
+                   np.asarray(d["R_EP"], dtype=float).reshape(3, 3),
+                   float(d["omega_radps"]))
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"r_site_P_m": [float(x) for x in self.r_site_P_m],
+                "R_EP": [float(x) for x in self.R_EP.ravel()],
+                "omega_radps": float(self.omega_radps)}
+
+    def R_EN(self, t_s: float) -> np.ndarray:
+        """Rotation of free vectors from N to E at time t: ``R_EP Rz(-omega t)``."""
+        return np.asarray(self.R_EP @ _rz(-self.omega_radps * t_s))
+
+    def position_E(self, t_s: float, r_N: Sequence[float] | np.ndarray) -> np.ndarray:
+        """``r_E = R_EP (Rz(-omega t) r_N - r_site_P)``; accepts (3,) or (n, 3)."""
+        r = np.asarray(r_N, dtype=float)
+        r_P = r @ _rz(-self.omega_radps * t_s).T
+        return np.asarray((r_P - self.r_site_P_m) @ self.R_EP.T)
+
+    def velocity_E(self, t_s: float, r_N: Sequence[float] | np.ndarray,
+                   v_N: Sequence[float] | np.ndarray) -> np.ndarray:
+        """Ground-relative velocity in E: ``R_EN (v_N - omega_vec x r_N)``."""
+        r = np.asarray(r_N, dtype=float)
+        v = np.asarray(v_N, dtype=float)
+        om = self.omega_radps
+        v_rel = np.array([v[0] + om * r[1], v[1] - om * r[0], v[2]])
+        return np.asarray(self.R_EN(t_s) @ v_rel)
+
+    def position_N(self, t_s: float, r_E: Sequence[float] | np.ndarray) -> np.ndarray:
+        """Inverse of :meth:`position_E`: ``r_N = Rz(omega t) (r_site_P + R_EP^T r_E)``."""
+        r_P = self.r_site_P_m + self.R_EP.T @ np.asarray(r_E, dtype=float)
+        return np.asarray(_rz(self.omega_radps * t_s) @ r_P)
+
+    def R_EB(self, t_s: float, R_NB: np.ndarray) -> np.ndarray:
+        """Body attitude in E: ``R_EB = R_EN R_NB``."""
+        return np.asarray(self.R_EN(t_s) @ R_NB)

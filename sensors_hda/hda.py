@@ -1,0 +1,139 @@
+"""Hazard detection and avoidance task: lidar clouds -> elevation map -> safety map -> site.
+
+Pure algorithm (no ROS, no plant imports), run identically by batch mode and the SIL hazard
+node. Each lidar frame the cloud (sensor frame S) is placed in the site frame E with the
+*navigated* lander pose and the known sensor mount,
+
+    p_E = r_BE_E + R_EB (p_sensor_B + R_BS p_S)
+
+and accumulated in an :class:`sensors_hda.hazard.ElevationMap` of ``map_size_m`` around the
+nominal site (E origin). When the navigated height above the nominal site first falls below each
+of ``selection_altitudes_m`` (e.g. 500, 300, 150 m) the safety map is computed
+(:func:`sensors_hda.hazard.safety_map`) and the sites ranked (:func:`rank_sites`: cost weighs
+the safety margin, the distance from the nominal site and the divert delta-v from the site the
+descent is currently flying to, with a time to go of h / (10 m/s), at least 5 s); the best one becomes the selected site (returned by :meth:`HdaTask.update`),
+with its height from the pad-plane fit. With no safe site the previous selection is kept (and
+counted in ``no_site_count``). ``enabled = False`` (HDA off): the map is still built (for the
+record) but no site is ever selected, so the lander flies to the nominal site.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from sensors_hda.hazard import (
+    ElevationMap,
+    HazardConfig,
+    RankWeights,
+    SafetyMap,
+    Site,
+    rank_sites,
+    safety_map,
+)
+from sensors_hda.lidar import mount_R_BS
+
+
+@dataclass(frozen=True)
+class HdaConfig:
+    enabled: bool = True
+    map_size_m: float = 160.0
+    cell_m: float = 0.5
+    hazard: HazardConfig = field(default_factory=HazardConfig)
+    weights: RankWeights = field(default_factory=RankWeights)
+    selection_altitudes_m: tuple[float, ...] = (500.0, 300.0, 150.0)
+    boresight_B: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    column_axis_B: tuple[float, float, float] = (0.0, 1.0, 0.0)
+    position_B_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> HdaConfig:
+        return cls(enabled=bool(d["enabled"]), map_size_m=float(d["map_size_m"]),
+                   cell_m=float(d["cell_m"]), hazard=HazardConfig(**d["hazard"]),
+                   weights=RankWeights(**d["weights"]),
+                   selection_altitudes_m=tuple(float(a) for a in d["selection_altitudes_m"]),
+                   boresight_B=tuple(d["boresight_B"]),  # type: ignore[arg-type]
+                   column_axis_B=tuple(d["column_axis_B"]),  # type: ignore[arg-type]
+                   position_B_m=tuple(d["position_B_m"]))  # type: ignore[arg-type]
+
+
+@dataclass
+class Selection:
+    t_s: float
+    altitude_m: float
+    site: Site | None
+
+
+class HdaTask:
+    """Elevation map, safety map and site selection of one run (module docstring)."""
+
+    def __init__(self, cfg: HdaConfig) -> None:
+        self.cfg = cfg
+        self.map = ElevationMap.around((0.0, 0.0), cfg.map_size_m, cfg.cell_m)
+        self.R_BS = mount_R_BS(cfg.boresight_B, cfg.column_axis_B)
+        self.p_B = np.asarray(cfg.position_B_m, dtype=float)
+        self._next = 0
+        self.site: Site | None = None
+        self.safety: SafetyMap | None = None
+        self.selections: list[Selection] = []
+        self.no_site_count = 0
+        self.frames = 0
+        self.points_used = 0
+
+    def add_cloud(self, points_S: np.ndarray, r_BE_E: np.ndarray, R_EB: np.ndarray) -> int:
+        """Add one lidar frame with the navigated body pose (origin ``r_BE_E``, ``R_EB``)."""
+        R_EB = np.asarray(R_EB, dtype=float)
+        r_S = np.asarray(r_BE_E, dtype=float) + R_EB @ self.p_B
+        n = self.map.add_points(points_S, r_S, R_EB @ self.R_BS)
+        self.frames += 1
+        self.points_used += n
+        return n
+
+    def due(self, height_m: float) -> bool:
+        """A selection is due at this navigated height above the nominal site."""
+        alts = self.cfg.selection_altitudes_m
+        return self._next < len(alts) and height_m <= alts[self._next]
+
+    def update(self, t_s: float, r_E: np.ndarray, v_E: np.ndarray) -> Site | None:
+        """Run a selection if one is due; returns the newly selected site (or None)."""
+        h = float(r_E[2])
+        if not self.due(h):
+            return None
+        while self.due(h):
+            self._next += 1
+        if not self.cfg.enabled:
+            self.selections.append(Selection(t_s, h, None))
+            return None
+        self.safety = safety_map(self.map, self.cfg.hazard)
+        w = self.cfg.weights
+        t_go = max(h / 10.0, 5.0)  # rough time to go for the divert cost, ~10 m/s average
+        w = RankWeights(**{**w.__dict__, "time_to_go_s": t_go, "max_sites": 1})
+        # the divert is counted from where the descent is heading now: the current site
+        aim = (self.site.x_m, self.site.y_m) if self.site is not None else (0.0, 0.0)
+        sites = rank_sites(self.safety, (0.0, 0.0), aim, self.cfg.hazard, w)
+        site = sites[0] if sites else None
+        self.selections.append(Selection(t_s, h, site))
+        if site is None:
+            self.no_site_count += 1
+            return None
+        self.site = site
+        return site
+
+    def summary(self) -> dict[str, Any]:
+        sel = [s for s in self.selections if s.site is not None]
+        first = sel[0] if sel else None
+        final_divert = (math.hypot(self.site.x_m, self.site.y_m) if self.site is not None
+                        else 0.0)
+        return {"enabled": self.cfg.enabled, "sites_selected": len(sel),
+                "selections": [{"time_s": s.t_s, "altitude_m": s.altitude_m,
+                                "site_m": None if s.site is None else
+                                [s.site.x_m, s.site.y_m, s.site.z_m],
+                                "margin": None if s.site is None else s.site.margin}
+                               for s in self.selections],
+                "no_safe_site": self.no_site_count,
+                "final_divert_m": final_divert,
+                "first_selection_altitude_agl_m": first.altitude_m if first else None,
+                "lidar_frames": self.frames, "lidar_points": self.points_used}
