@@ -1,8 +1,9 @@
 """Digital elevation model (DEM) of the landing site and a synthetic Mars terrain generator.
 
-Pure numpy / scipy (no ROS, no plant imports). Frame: the local east-north-up frame E at the
-landing site (``x`` east, ``y`` north, ``z`` up, metres); heights are relative to the site's
-ground height, so ``synthetic_dem(...).height(0, 0) == 0`` (unless a rock sits there). See
+numpy / scipy, plus the compiled ray cast of ``sensors_hda.raycast`` (numba); no ROS, no plant
+imports. Frame: the local east-north-up frame E at the landing site (``x`` east, ``y`` north,
+``z`` up, metres); heights are relative to the site's ground height, so
+``synthetic_dem(...).height(0, 0) == 0`` (unless a rock sits there). See
 docs/hda_terrain_lidar.md.
 
 Grid: node ``(i, j)`` (row i, column j) of ``heights[ny, nx]`` sits at
@@ -13,10 +14,14 @@ Grid: node ``(i, j)`` (row i, column j) of ``heights[ny, nx]`` sits at
 with ``tx, ty`` the fractional cell coordinates; outside the grid the DEM has no terrain (nan).
 
 Ray casting (``Dem.intersect_rays``): each ray ``o + t d`` is first clipped to the DEM's
-bounding box ``[x_min, x_max] x [y_min, y_max] x [h_min, h_max]`` (slab method), then marched
-in steps ``dt`` (default the posting) on ``f(t) = z(t) - h(x(t), y(t))`` until ``f`` changes
-sign; the bracketing step is refined by bisection and a last secant (regula falsi) step (exact
-for a planar DEM, whose bilinear surface is the plane itself).
+bounding box ``[x_min, x_max] x [y_min, y_max] x [h_min, h_max]`` (slab method); the first root
+of ``f(t) = z(t) - h(x(t), y(t))`` after that is the range. Default (``method="numba"``,
+``sensors_hda.raycast``): exact, by a two-level walk over the grid cells the ray crosses (cells
+and 16 x 16-cell blocks whose maximum height is below the ray are skipped) and, per cell, the
+root of ``f``, a quadratic in ``t`` on one bilinear patch. Reference (``method="numpy"``):
+marched in steps ``dt`` (default the posting) until ``f`` changes sign; the bracketing step is
+refined by bisection and a last secant (regula falsi) step (exact for a planar DEM, whose
+bilinear surface is the plane itself).
 
 Synthetic terrain (``synthetic_dem``) is the sum of
   * a regional plane of slope ``regional_slope_deg`` (downhill azimuth drawn from the seed),
@@ -40,6 +45,8 @@ from pathlib import Path
 import numpy as np
 import scipy.fft
 import scipy.ndimage
+
+from sensors_hda import raycast
 
 DEM_FILE_KEYS = ("heights_m", "posting_m", "x0_m", "y0_m")
 TILE = 8  # nodes per side of the ray-casting accelerator's blocks
@@ -80,6 +87,8 @@ class Dem:
         pad = np.pad(self.heights, ((0, nty * TILE - ny), (0, ntx * TILE - nx)), mode="edge")
         block_max = pad.reshape(nty, TILE, ntx, TILE).max(axis=(1, 3))
         self._tile_max = scipy.ndimage.maximum_filter(block_max, size=5, mode="nearest")
+        # the compiled cast's block maxima (raycast.block_max_heights), made on first use
+        self._block_max: np.ndarray | None = None
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -142,13 +151,22 @@ class Dem:
 
     def intersect_rays(self, origins: np.ndarray, dirs: np.ndarray, max_range: float,
                        *, step_m: float | None = None, tol_m: float = 1e-4,
-                       block: int = 8, skip: bool = True) -> np.ndarray:
+                       block: int = 8, skip: bool = True,
+                       method: str = "numba") -> np.ndarray:
         """Distance along each ray to its first intersection with the terrain.
 
         ``origins`` (n, 3) and ``dirs`` (n, 3) in E (``dirs`` need not be unit: they are
         normalised, and the result is the Euclidean distance). Returns ranges (n,), nan where a
         ray does not hit within ``max_range`` inside the grid, or starts at or below the surface
-        (or enters the grid's bounding box below it, through a side). ``step_m`` is the coarse
+        (or enters the grid's bounding box below it, through a side).
+
+        ``method="numba"`` (default): the compiled exact cast of ``sensors_hda.raycast`` (a
+        two-level grid traversal that solves the ray / bilinear-patch quadratic in every cell
+        it cannot skip; no step, so nothing is missed at grazing incidence), one thread;
+        ``"numba-parallel"`` the same over numba's threads (``prange``; same results).
+        ``step_m``, ``tol_m``, ``block`` and ``skip`` are then only validated, not used.
+
+        ``method="numpy"``: the vectorised reference marcher. ``step_m`` is the coarse
         marching step (default: the posting; a feature narrower than a step along the ray can be
         missed at grazing incidence), ``tol_m`` the bisection bracket width before the final
         secant step, ``block`` how many coarse steps are evaluated per vectorised pass,
@@ -160,6 +178,18 @@ class Dem:
         if o.shape != d.shape or o.shape[1] != 3:
             raise ValueError(f"dem: origins and dirs must both be (n, 3), got {o.shape} and "
                              f"{d.shape}")
+        if method in ("numba", "numba-parallel"):
+            if (step_m is not None and step_m <= 0) or max_range <= 0:
+                raise ValueError("dem: step_m and max_range must be > 0")
+            if self._block_max is None:
+                self._block_max = raycast.block_max_heights(self.heights, raycast.BLOCK_CELLS)
+            cast = raycast.cast_rays if method == "numba" else raycast.cast_rays_parallel
+            return cast(self.heights, self._block_max, raycast.BLOCK_CELLS, self.x0, self.y0,
+                        self.posting_m, self.h_min, self.h_max, np.ascontiguousarray(o),
+                        np.ascontiguousarray(d), float(max_range))
+        if method != "numpy":
+            raise ValueError(f"dem: method must be 'numba', 'numba-parallel' or 'numpy', got "
+                             f"{method!r}")
         n = o.shape[0]
         out = np.full(n, np.nan)
         dn = np.linalg.norm(d, axis=1)

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sensors_hda import raycast
 from sensors_hda.lidar import FlashLidar, LidarConfig, mount_R_BS
 from sensors_hda.terrain import (
     Dem,
@@ -48,7 +49,8 @@ def test_bilinear_height_and_normal_exact_on_a_plane() -> None:
     assert float(dem.height(0.0, 0.0)) == pytest.approx(C)
 
 
-def test_ray_intersection_with_a_plane_equals_the_analytic_distance() -> None:
+@pytest.mark.parametrize("method", ["numba", "numpy"])
+def test_ray_intersection_with_a_plane_equals_the_analytic_distance(method: str) -> None:
     dem = _plane_dem()
     rng = np.random.default_rng(2)
     n = 2000
@@ -57,16 +59,17 @@ def test_ray_intersection_with_a_plane_equals_the_analytic_distance() -> None:
     d /= np.linalg.norm(d, axis=1, keepdims=True)
     # o + t d on z = A x + B y + C
     t_exact = (C + A * o[:, 0] + B * o[:, 1] - o[:, 2]) / (d[:, 2] - A * d[:, 0] - B * d[:, 1])
-    t = dem.intersect_rays(o, d, 1000.0)
+    t = dem.intersect_rays(o, d, 1000.0, method=method)
     np.testing.assert_allclose(t, t_exact, rtol=0, atol=1e-7)
     # non-unit directions give the same Euclidean distance
-    np.testing.assert_allclose(dem.intersect_rays(o, 3.0 * d, 1000.0), t_exact, atol=1e-7)
+    np.testing.assert_allclose(dem.intersect_rays(o, 3.0 * d, 1000.0, method=method), t_exact,
+                               atol=1e-7)
     # misses: pointing up, beyond max range, leaving the grid, starting below the surface
     miss_o = np.array([[0, 0, 50.0], [0, 0, 50.0], [0, 0, 50.0], [0, 0, -5.0]])
     miss_d = np.array([[0, 0, 1.0], [0, 0, -1.0], [1, 0, -0.01], [0, 0, -1.0]])
-    t = dem.intersect_rays(miss_o, miss_d, 1000.0)
+    t = dem.intersect_rays(miss_o, miss_d, 1000.0, method=method)
     assert np.isnan(t[[0, 2, 3]]).all() and np.isfinite(t[1])
-    assert np.isnan(dem.intersect_rays(miss_o[1:2], miss_d[1:2], 10.0)).all()
+    assert np.isnan(dem.intersect_rays(miss_o[1:2], miss_d[1:2], 10.0, method=method)).all()
 
 
 def test_ray_intersection_on_rough_terrain_lands_on_the_surface() -> None:
@@ -77,15 +80,222 @@ def test_ray_intersection_on_rough_terrain_lands_on_the_surface() -> None:
     o = np.column_stack([rng.uniform(-15, 15, (n, 2)), np.full(n, 60.0)])
     d = np.column_stack([rng.uniform(-0.2, 0.2, (n, 2)), -np.ones(n)])
     d /= np.linalg.norm(d, axis=1, keepdims=True)
-    t = dem.intersect_rays(o, d, 200.0, step_m=0.05)
+    t = dem.intersect_rays(o, d, 200.0, step_m=0.05, method="numpy")
     assert np.isfinite(t).all()
     p = o + t[:, None] * d
     np.testing.assert_allclose(p[:, 2], dem.height(p[:, 0], p[:, 1]), atol=1e-6)
     # the default coarse step (the posting) finds the same first hits almost everywhere
-    t_coarse = dem.intersect_rays(o, d, 200.0)
+    t_coarse = dem.intersect_rays(o, d, 200.0, method="numpy")
     assert np.mean(np.abs(t_coarse - t) < 1e-4) > 0.99
     # the empty-space skipping changes nothing
-    np.testing.assert_allclose(dem.intersect_rays(o, d, 200.0, skip=False), t_coarse, atol=1e-9)
+    np.testing.assert_allclose(dem.intersect_rays(o, d, 200.0, skip=False, method="numpy"),
+                               t_coarse, atol=1e-9)
+    # the compiled exact cast (default) lands on the surface and agrees with the fine march
+    t_nb = dem.intersect_rays(o, d, 200.0)
+    p = o + t_nb[:, None] * d
+    np.testing.assert_allclose(p[:, 2], dem.height(p[:, 0], p[:, 1]), atol=1e-9)
+    np.testing.assert_allclose(t_nb, t, rtol=0, atol=1e-6)
+
+
+def _random_rays(dem: Dem, n_each: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Origins, directions (not normalised) and a category label per ray: 0 steep from above,
+    1 grazing (|d_z| <= 0.05 |d|, some exactly horizontal), 2 nadir / zenith, 3 from outside the
+    grid aimed inward, 4 aimed outward or up (misses), 5 starting below the surface,
+    6 along grid lines (d_x = 0 or d_y = 0, origin on a node line)."""
+    rng = np.random.default_rng(seed)
+    x_min, x_max, y_min, y_max = dem.extent
+    lo = np.array([x_min, y_min])
+    hi = np.array([x_max, y_max])
+    span = hi - lo
+    h_lo, h_hi = dem.h_min, dem.h_max
+    O, D, K = [], [], []
+
+    def add(o: np.ndarray, d: np.ndarray, k: int) -> None:
+        O.append(o)
+        D.append(d)
+        K.append(np.full(len(o), k))
+
+    n = n_each
+    inside = lo + rng.random((n, 2)) * span
+    add(np.column_stack([inside, rng.uniform(h_hi, h_hi + 40.0, n)]),
+        np.column_stack([rng.uniform(-0.5, 0.5, (n, 2)), -np.ones(n)]), 0)
+    inside = lo + rng.random((n, 2)) * span
+    az = rng.uniform(0, 2 * math.pi, n)
+    dz = -rng.uniform(0.0, 0.05, n)
+    dz[: n // 10] = 0.0
+    add(np.column_stack([inside, rng.uniform(0.5 * (h_lo + h_hi), h_hi + 1.0, n)]),
+        np.column_stack([np.cos(az), np.sin(az), dz]), 1)
+    inside = lo + rng.random((n, 2)) * span
+    d = np.tile([0.0, 0.0, -1.0], (n, 1))
+    d[: n // 10, 2] = 1.0
+    add(np.column_stack([inside, rng.uniform(h_hi, h_hi + 100.0, n)]), d, 2)
+    side = rng.integers(0, 4, n)
+    t = rng.random(n)
+    edge = np.where(side[:, None] < 2,
+                    np.column_stack([np.where(side == 0, x_min - 20.0, x_max + 20.0),
+                                     y_min + t * (y_max - y_min)]),
+                    np.column_stack([x_min + t * (x_max - x_min),
+                                     np.where(side == 2, y_min - 20.0, y_max + 20.0)]))
+    aim = lo + rng.random((n, 2)) * span  # toward 0.5 m below the ground there (or above)
+    z_aim = dem.height(aim[:, 0], aim[:, 1]) + rng.uniform(-0.5, 2.0, n)
+    z0 = rng.uniform(h_lo, h_hi + 15.0, n)
+    add(np.column_stack([edge, z0]), np.column_stack([aim - edge, z_aim - z0]), 3)
+    inside = lo + rng.random((n, 2)) * span
+    centre = 0.5 * (lo + hi)
+    out = inside - centre
+    add(np.column_stack([inside, rng.uniform(h_hi, h_hi + 5.0, n)]),
+        np.column_stack([out, np.where(rng.random(n) < 0.5, 0.3, -1e-3)]), 4)
+    inside = lo + rng.random((n, 2)) * span
+    add(np.column_stack([inside, dem.height(inside[:, 0], inside[:, 1]) - rng.uniform(0, 1, n)]),
+        np.column_stack([rng.uniform(-0.5, 0.5, (n, 2)), -np.ones(n)]), 5)
+    ny, nx = dem.shape
+    jj = rng.integers(0, nx, n)
+    ii = rng.integers(0, ny, n)
+    on = np.column_stack([dem.x0 + jj * dem.posting_m, dem.y0 + ii * dem.posting_m])
+    d = np.zeros((n, 3))
+    along_x = rng.random(n) < 0.5
+    d[along_x, 0] = rng.choice([-1.0, 1.0], along_x.sum())
+    d[~along_x, 1] = rng.choice([-1.0, 1.0], (~along_x).sum())
+    d[:, 2] = -rng.uniform(0.0, 0.5, n)
+    add(np.column_stack([on, rng.uniform(h_hi, h_hi + 3.0, n)]), d, 6)
+    return np.concatenate(O), np.concatenate(D), np.concatenate(K)
+
+
+def test_numba_cast_matches_the_numpy_march_on_random_rays() -> None:
+    # rough, non-square DEM whose sides are not multiples of the traversal blocks
+    full = synthetic_dem(3, size_m=64.0, posting_m=0.25, crater_density_per_km2=2000.0,
+                         rock_abundance=0.2)
+    dem = Dem(full.x0, full.y0, full.posting_m, full.heights[:250, :201])
+    o, d, kind = _random_rays(dem, 300, seed=12)
+    max_range = 150.0
+    t_nb = dem.intersect_rays(o, d, max_range)
+    # reference: the numpy march with a fine step (nothing thin missed) and a tight bracket
+    t_np = dem.intersect_rays(o, d, max_range, method="numpy", step_m=0.01, tol_m=1e-8)
+    np.testing.assert_array_equal(np.isfinite(t_nb), np.isfinite(t_np))
+    np.testing.assert_allclose(t_nb, t_np, rtol=0, atol=1e-6)
+    hit = np.isfinite(t_nb)
+    # every category is exercised: steep, grazing, nadir and side-entry rays hit; outward,
+    # upward and underground rays mostly or all miss
+    for k in (0, 1, 2, 3, 6):
+        assert hit[kind == k].sum() > 50, k
+    assert not hit[kind == 5].any()
+    assert hit[kind == 4].mean() < 0.5
+    assert not hit[(kind == 2) & (d[:, 2] > 0)].any()  # zenith
+    # hits lie on the bilinear surface
+    u = d / np.linalg.norm(d, axis=1, keepdims=True)
+    p = o[hit] + t_nb[hit, None] * u[hit]
+    np.testing.assert_allclose(p[:, 2], dem.height(p[:, 0], p[:, 1]), atol=1e-9)
+    # the parallel variant gives the same ranges
+    np.testing.assert_array_equal(dem.intersect_rays(o, d, max_range, method="numba-parallel"),
+                                  t_nb)
+    # a shorter maximum range only removes hits beyond it
+    t_short = dem.intersect_rays(o, d, 20.0)
+    assert np.array_equal(np.isfinite(t_short), hit & (t_nb <= 20.0))
+    np.testing.assert_array_equal(t_short[np.isfinite(t_short)], t_nb[np.isfinite(t_short)])
+
+
+def test_numba_cast_finds_thin_features_the_coarse_march_can_step_over() -> None:
+    # a one-node spike (0.5 m posting) crossed by horizontal rays 0.1 m below its top
+    p = 0.5
+    H = np.zeros((41, 41))
+    H[20, 20] = 1.0
+    dem = Dem(-10.0, -10.0, p, H)
+    y = np.array([-0.06, -0.04, -0.02, 0.0, 0.02, 0.04, 0.06])
+    x_start, z = -9.23, 0.9
+    o = np.column_stack([np.full(y.size, x_start), y, np.full(y.size, z)])
+    d = np.tile([1.0, 0.0, 0.0], (y.size, 1))
+    t_nb = dem.intersect_rays(o, d, 100.0)
+    # analytic: along y = const the spike's patches are h = (1 - |x| / p)(1 - |y| / p), so the
+    # ray meets them where 1 - |x| / p = z / (1 - |y| / p) (if that is < 1)
+    hit = z / (1 - np.abs(y) / p) < 1.0
+    x_hit = -p * (1 - z / (1 - np.abs(y) / p))
+    np.testing.assert_array_equal(np.isfinite(t_nb), hit)
+    np.testing.assert_allclose(t_nb[hit], x_hit[hit] - x_start, rtol=0, atol=1e-9)
+    # the default numpy march samples every posting (at x = -0.23 and 0.27 m here, both below
+    # the ray) and misses the top; a fine step finds it
+    assert np.isnan(dem.intersect_rays(o, d, 100.0, method="numpy")).all()
+    t_fine = dem.intersect_rays(o, d, 100.0, method="numpy", step_m=0.002, tol_m=1e-9)
+    np.testing.assert_allclose(t_fine, t_nb, rtol=0, atol=1e-6)
+
+
+def test_numba_cast_on_planes_equals_the_analytic_distance() -> None:
+    rng = np.random.default_rng(21)
+    for a, b, c in ((A, B, C), (0.0, 0.0, 0.0), (-0.4, 0.25, -3.0)):
+        n_y, n_x, p = 151, 97, 2.0
+        gx = -100.0 + p * np.arange(n_x)
+        gy = -150.0 + p * np.arange(n_y)
+        dem = Dem(-100.0, -150.0, p, a * gx[None, :] + b * gy[:, None] + c)
+        n = 3000
+        # from above, anywhere over and around the grid, steep to grazing
+        o = np.column_stack([rng.uniform(-160, 160, n), rng.uniform(-210, 210, n),
+                             rng.uniform(dem.h_max + 1.0, dem.h_max + 300.0, n)])
+        az = rng.uniform(0, 2 * math.pi, n)
+        el = np.radians(rng.uniform(0.5, 90.0, n))  # below the horizontal
+        d = np.column_stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), -np.sin(el)])
+        t_plane = (c + a * o[:, 0] + b * o[:, 1] - o[:, 2]) / (d[:, 2] - a * d[:, 0]
+                                                                - b * d[:, 1])
+        ph = o + t_plane[:, None] * d
+        max_range = 800.0
+        # the line meets the plane once; above it until then, so it hits iff that point is
+        # on the grid and within range
+        expect = np.where((t_plane > 0) & (t_plane <= max_range) & dem.contains(ph[:, 0], ph[:, 1]),
+                          t_plane, np.nan)
+        t = dem.intersect_rays(o, d, max_range)
+        np.testing.assert_array_equal(np.isfinite(t), np.isfinite(expect))
+        assert np.isfinite(t).sum() > 500
+        np.testing.assert_allclose(t, expect, rtol=0, atol=1e-9)
+
+
+def test_numba_cast_takes_the_first_of_two_roots_in_a_saddle_cell() -> None:
+    # one cell, h = tx + ty - 2 tx ty: along the diagonal tx = ty = u, h = 2u - 2u^2
+    p = 2.0
+    dem = Dem(0.0, 0.0, p, np.array([[0.0, 1.0], [1.0, 0.0]]))
+    z = 0.3
+    u1, u2 = (2 - math.sqrt(4 - 8 * z)) / 4, (2 + math.sqrt(4 - 8 * z)) / 4
+    o = np.array([[0.0, 0.0, z], [p, p, z], [0.0, 0.0, 0.55], [0.5 * p, 0.5 * p, 0.6]])
+    d = np.array([[1.0, 1.0, 0.0], [-1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [0.0, 0.0, -1.0]])
+    t = dem.intersect_rays(o, d, 10.0)
+    s = math.sqrt(2) * p
+    assert t[0] == pytest.approx(u1 * s, abs=1e-12)
+    assert t[1] == pytest.approx((1 - u2) * s, abs=1e-12)  # from the far corner: 1 - u2 = u1
+    assert np.isnan(t[2])  # passes over the saddle's top (0.5) at 0.55
+    assert t[3] == pytest.approx(0.1, abs=1e-12)  # nadir onto the centre, h = 0.5
+    np.testing.assert_allclose(dem.intersect_rays(o, d, 10.0, method="numpy", tol_m=1e-9), t,
+                               atol=1e-8)
+
+
+@pytest.mark.parametrize("shape", [(2, 2), (17, 17), (37, 50), (33, 16), (3, 70)])
+@pytest.mark.parametrize("block", [4, 16])
+def test_block_max_heights_cover_every_cell(shape: tuple[int, int], block: int) -> None:
+    rng = np.random.default_rng(shape[0] * 100 + shape[1])
+    H = rng.normal(size=shape)
+    M = raycast.block_max_heights(H, block)
+    ny, nx = shape
+    assert M.shape == (-(-(ny - 1) // block), -(-(nx - 1) // block))
+    for bi in range(M.shape[0]):
+        for bj in range(M.shape[1]):
+            nodes = H[bi * block: min(bi * block + block, ny - 1) + 1,
+                      bj * block: min(bj * block + block, nx - 1) + 1]
+            assert M[bi, bj] == nodes.max()
+
+
+def test_intersect_rays_edge_cases_both_methods() -> None:
+    dem = _plane_dem(size=40.0, posting=1.0)
+    o = np.array([[0, 0, 10.0], [np.nan, 0, 10.0], [0, 0, 10.0], [0, 0, np.inf]])
+    d = np.array([[0, 0, 0.0], [0, 0, -1.0], [0, np.nan, -1.0], [0, 0, -1.0]])
+    for method in ("numba", "numba-parallel", "numpy"):
+        assert np.isnan(dem.intersect_rays(o, d, 100.0, method=method)).all(), method
+        assert dem.intersect_rays(np.zeros((0, 3)), np.zeros((0, 3)), 100.0,
+                                  method=method).shape == (0,)
+        with pytest.raises(ValueError, match="max_range"):
+            dem.intersect_rays(o, d, 0.0, method=method)
+        with pytest.raises(ValueError, match="origins and dirs"):
+            dem.intersect_rays(o[:, :2], d[:, :2], 100.0, method=method)
+        # a single ray as a (3,) vector
+        assert dem.intersect_rays(np.array([0, 0, 10.0]), np.array([0, 0, -1.0]), 100.0,
+                                  method=method)[0] == pytest.approx(10.0 - C, abs=1e-9)
+    with pytest.raises(ValueError, match="method"):
+        dem.intersect_rays(o, d, 100.0, method="bogus")
 
 
 @pytest.mark.parametrize("tilt_deg", [0.0, 10.0])
