@@ -110,6 +110,8 @@ class FswConfig:
     radar_every: int = 0
     #: frames per lidar frame (0: no lidar)
     lidar_every: int = 0
+    #: "entry" or "descent" (the run starts after heat-shield jettison: entry tasks off)
+    start_phase: str = "entry"
 
     @property
     def dt_s(self) -> float:
@@ -143,13 +145,15 @@ class FswConfig:
             radar_beams_B=tuple(tuple(b) for b in d.get("radar", {}).get("beams_B", ())),
             radar_every=int(d.get("radar", {}).get("every", 0)),
             lidar_every=int(d.get("lidar", {}).get("every", 0)),
+            start_phase=str(d.get("start_phase", "entry")),
         )
 
 
 class SequencerTask:
     def __init__(self, cfg: FswConfig) -> None:
         self.cfg = cfg
-        self.sequencer = Sequencer(cfg.sequencer)
+        self.sequencer = (Sequencer.after_heat_shield_jettison(cfg.sequencer)
+                          if cfg.start_phase == "descent" else Sequencer(cfg.sequencer))
         self.radar_altitude_m = math.nan  # latest radar altitude (held between measurements)
 
     def step(self, nav: NavFrame) -> list[str]:
@@ -167,10 +171,14 @@ class GuidanceTask:
         from gnc_nodes.entry_guidance import build_reference
 
         self.cfg = cfg
+        self.command: GuidanceCommand | None = None
+        self.active = cfg.start_phase != "descent"
+        if not self.active:  # no entry left to fly: no reference trajectory either
+            self.reference: Any = None
+            self.guidance: Any = None
+            return
         self.reference = build_reference(cfg.guidance)
         self.guidance = EntryGuidance(cfg.guidance, self.reference)
-        self.command: GuidanceCommand | None = None
-        self.active = True
 
     def due(self, k: int) -> bool:
         return k % self.cfg.guidance_every == 0
@@ -200,7 +208,7 @@ class ControllerTask:
         self.cfg = cfg
         self.controller = PhasePlaneController(cfg.axes)
         self.control: ControlOutput | None = None
-        self.active = True
+        self.active = cfg.start_phase != "descent"
         self.bank_rad = 0.0
         self.bank_error_rad = 0.0
         self.torque_B_Nm = np.zeros(3)

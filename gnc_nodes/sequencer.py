@@ -55,6 +55,18 @@ class Sequencer:
     issued: dict[str, float] = field(default_factory=dict)
     heard: dict[str, float] = field(default_factory=dict)
 
+    @classmethod
+    def after_heat_shield_jettison(cls, config: SequencerConfig) -> Sequencer:
+        """A sequencer for a run that starts under the subsonic chute after heat-shield
+        jettison: every earlier command counts as issued and its events as heard (at -inf)."""
+        past = -math.inf
+        return cls(config,
+                   issued={n: past for n in ("guidance_start", "mortar_fire_supersonic",
+                                             "subsonic_deploy", "backshell_separation",
+                                             "heat_shield_jettison")},
+                   heard={n: past for n in ("full_inflation_supersonic",
+                                            "full_inflation_subsonic", "heat_shield_jettison")})
+
     def hear(self, events: Iterable[tuple[str, float]]) -> None:
         """Record physics events (name, time) reported to the flight software."""
         for name, t in events:

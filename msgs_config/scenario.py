@@ -605,6 +605,10 @@ class FlightSoftwareSpec(_Strict):
         default=None, description="navigated instead of vehicle_body from handover_event on")
     handover_event: str = "backshell_separation"
     trim_alpha_deg: Finite = Field(description="trim angle of attack of the entry vehicle")
+    start_phase: Literal["entry", "descent"] = Field(
+        default="entry", description="'descent': the run starts under the subsonic parachute "
+        "after heat-shield jettison; the sequencer starts past those commands and the entry "
+        "guidance and RCS controller are off")
     rates: RatesSpec = RatesSpec()
     sequencer: SequencerSpec = SequencerSpec()
     guidance: GuidanceSpec = GuidanceSpec()

@@ -23,7 +23,7 @@ from __future__ import annotations
 import re
 from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Final, Literal
+from typing import Any, Final, Literal
 
 INERTIAL_FRAME_ID: Final = "mars_inertial"
 """``header.frame_id`` of the Mars-centred inertial frame N."""
@@ -281,14 +281,35 @@ def sim_done_topic() -> TopicSpec:
 
 
 def run_topics(body_names: Iterable[str], line_names: Iterable[str],
-               flight_software: bool, radar_beams: int = 0) -> list[TopicSpec]:
-    """Every topic of a run's bag: truth topics, plus the flight-software and radar ones."""
+               flight_software: bool, radar_beams: int = 0, lidar: bool = False,
+               hda: bool = False, descent: bool = False) -> list[TopicSpec]:
+    """Every topic of a run's bag: truth topics, plus the flight-software, radar, lidar, hazard
+    detection and powered-descent ones (the lidar truth is a lockstep input, not recorded)."""
     topics = all_topics(body_names, line_names)
     if flight_software:
         topics += [*gnc_topics(), nav_topic()]
     if radar_beams:
         topics += radar_topics(radar_beams)
+    if lidar:
+        topics.append(lidar_points_topic())
+    if hda:
+        topics += [safety_map_topic(), selected_site_topic()]
+    if descent:
+        topics.append(descent_topic())
     return topics
+
+
+def scenario_record_topics(sc: Any) -> list[TopicSpec]:
+    """Every topic of the bag of a run of scenario ``sc`` (``msgs_config.scenario.Scenario``),
+    in order; the batch recorder and the SIL recorder node both use this."""
+    radar = sc.sensors.radar
+    fs = sc.flight_software
+    descent = fs is not None and fs.powered_descent is not None and sc.descent_engines is not None
+    return run_topics([b.name for b in sc.bodies], [ln.name for ln in sc.lines],
+                      fs is not None, len(radar.off_axis_deg) if radar is not None else 0,
+                      lidar=fs is not None and sc.sensors.lidar is not None,
+                      hda=descent and fs.hda is not None and sc.sensors.lidar is not None,
+                      descent=descent)
 
 
 def radar_beam_topic(i: int) -> TopicSpec:

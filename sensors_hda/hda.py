@@ -25,6 +25,8 @@ from typing import Any
 
 import numpy as np
 
+from msgs_config.attitude import dcm_from_quat
+from msgs_config.site_frame import SiteFrame
 from sensors_hda.hazard import (
     ElevationMap,
     HazardConfig,
@@ -70,8 +72,9 @@ class Selection:
 class HdaTask:
     """Elevation map, safety map and site selection of one run (module docstring)."""
 
-    def __init__(self, cfg: HdaConfig) -> None:
+    def __init__(self, cfg: HdaConfig, site: SiteFrame) -> None:
         self.cfg = cfg
+        self.site_frame = site
         self.map = ElevationMap.around((0.0, 0.0), cfg.map_size_m, cfg.cell_m)
         self.R_BS = mount_R_BS(cfg.boresight_B, cfg.column_axis_B)
         self.p_B = np.asarray(cfg.position_B_m, dtype=float)
@@ -84,13 +87,27 @@ class HdaTask:
         self.points_used = 0
 
     def add_cloud(self, points_S: np.ndarray, r_BE_E: np.ndarray, R_EB: np.ndarray) -> int:
-        """Add one lidar frame with the navigated body pose (origin ``r_BE_E``, ``R_EB``)."""
+        """Add one lidar frame with the navigated pose of the lander (its navigated point
+        ``r_BE_E``, the c.g., and ``R_EB``); ``position_B_m`` is the sensor relative to it."""
         R_EB = np.asarray(R_EB, dtype=float)
         r_S = np.asarray(r_BE_E, dtype=float) + R_EB @ self.p_B
         n = self.map.add_points(points_S, r_S, R_EB @ self.R_BS)
         self.frames += 1
         self.points_used += n
         return n
+
+    def process(self, t_s: float, r_N: np.ndarray, v_N: np.ndarray, q_BN: np.ndarray,
+                points_S: np.ndarray) -> tuple[float, float, float] | None:
+        """One lidar frame with the navigated state in N (position and velocity of the
+        navigated point, attitude ``q_BN``): the cloud into the map, then a selection if one is
+        due; returns the newly selected site (E) or None. Batch and the SIL hazard node call
+        exactly this."""
+        sf = self.site_frame
+        r = sf.position_E(t_s, r_N)
+        v = sf.velocity_E(t_s, r_N, v_N)
+        self.add_cloud(points_S, r, sf.R_EB(t_s, dcm_from_quat(q_BN)))
+        site = self.update(t_s, r, v)
+        return None if site is None else (site.x_m, site.y_m, site.z_m)
 
     def due(self, height_m: float) -> bool:
         """A selection is due at this navigated height above the nominal site."""

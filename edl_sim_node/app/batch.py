@@ -12,7 +12,7 @@ from typing import Any
 
 from edl_sim_node.app.analysis import MissionAnalysis
 from edl_sim_node.app.flight_loop import FlightSoftware
-from edl_sim_node.app.recording import BagRecorder
+from edl_sim_node.app.recording import BagRecorder, bag_custom_data
 from edl_sim_node.dynamics.layout import FO_AIRSPEED, FO_ALT_AGL, FO_MACH
 from edl_sim_node.dynamics.model import Model
 from edl_sim_node.dynamics.simulator import SimulationError, Simulator
@@ -47,7 +47,8 @@ def run_model(
         out_dir.mkdir(parents=True, exist_ok=True)
         if fsw is not None:  # what `edl-sim replay --check` feeds the nodes
             (out_dir / "fsw_config.json").write_text(json.dumps(fsw.config_dict))
-        recorder = BagRecorder(sim, out_dir / "bag", custom_data={"scenario": sc.name}, fsw=fsw)
+        recorder = BagRecorder(sim, out_dir / "bag", custom_data=bag_custom_data(model),
+                               fsw=fsw)
     analysis = MissionAnalysis(sim, fsw)
     if fsw is not None:
         fsw.site_listeners.append(analysis.note_site)

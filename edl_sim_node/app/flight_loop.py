@@ -42,6 +42,7 @@ from gnc_nodes.fsw import (
 )
 from gnc_nodes.phase_plane import PhasePlaneAxisConfig, msl_entry_axis_configs
 from msgs_config.scenario import FlightSoftwareSpec, RadarSpec
+from msgs_config.site_frame import SiteFrame
 from sensors_hda.hda import HdaConfig, HdaTask
 from sensors_hda.radar import DopplerRadar, RadarConfig, measure_from_truth
 
@@ -163,11 +164,13 @@ def build_fsw_config(sim: Simulator, spec: FlightSoftwareSpec) -> dict[str, Any]
                       "every": max(1, round(r.controller_hz / radar.rate_hz))}
     d["lander_body"] = spec.lander_body
     d["handover_event"] = spec.handover_event
+    d["start_phase"] = spec.start_phase
     d.update(descent_fsw_config(sim, spec))
     gt = GuidanceTask(FswConfig.from_dict(d))
-    d["target"] = {"latitude_rad": gt.guidance.target_latitude_geocentric_rad,
-                   "longitude_rad": gt.guidance.target_longitude_rad,
-                   "range_radius_m": gt.reference.range_radius_m}
+    if gt.guidance is not None:
+        d["target"] = {"latitude_rad": gt.guidance.target_latitude_geocentric_rad,
+                       "longitude_rad": gt.guidance.target_longitude_rad,
+                       "range_radius_m": gt.reference.range_radius_m}
     return d
 
 
@@ -296,7 +299,8 @@ class FlightSoftware:
         self.radar_listeners: list[Any] = []
         self.hda_plant = HdaPlant.build(sim, self.config_dict)
         self.descent = DescentFsw(self.cfg) if "descent" in self.config_dict else None
-        self.hda = (HdaTask(HdaConfig.from_dict(self.config_dict["hda"]))
+        self.hda = (HdaTask(HdaConfig.from_dict(self.config_dict["hda"]),
+                            SiteFrame.from_dict(self.config_dict["site"]))
                     if "hda" in self.config_dict else None)
         self.site_E_m: tuple[float, ...] = ()
         self._relayed: tuple[float, ...] = ()
@@ -368,7 +372,7 @@ class FlightSoftware:
             sim.extM_B[sim.body_index(self.body)] = torque
         if self.descent is not None:
             if cloud is not None and self.hda is not None:
-                site = hda_frame(self.hda, self.descent, nav, cloud)
+                site = self.hda.process(nav.t_s, nav.r_N, nav.v_N, nav.q_BN, cloud)
                 if site is not None:
                     self.site_E_m = site
                 for fn in self.hda_listeners:
@@ -390,16 +394,6 @@ class FlightSoftware:
 
     def rcs_values(self) -> list[float]:
         return self.controller_task.values()
-
-
-def hda_frame(hda: HdaTask, descent: DescentFsw, nav: NavFrame, cloud: np.ndarray
-              ) -> tuple[float, float, float] | None:
-    """One lidar frame into hazard detection with the navigated pose; the newly selected site
-    (E) or None. The SIL hazard node runs exactly this."""
-    r, v, R = descent.pose_E(nav)
-    hda.add_cloud(cloud, r, R)
-    site = hda.update(nav.t_s, r, v)
-    return None if site is None else (site.x_m, site.y_m, site.z_m)
 
 
 class HdaPlant:
@@ -442,13 +436,15 @@ class HdaPlant:
                 and lu.powered())
 
     def lidar_frame(self) -> np.ndarray:
-        """Points (sensor frame) of a lidar frame taken now from the true pose."""
+        """Points (sensor frame) of a lidar frame taken now from the true pose, rounded to
+        float32 as the PointCloud2 message carries them (so hazard detection sees the same
+        numbers in batch and SIL)."""
         from edl_sim_node.app.hda_plant import lidar_frame_from_truth
 
         assert self.lidar is not None
         f = lidar_frame_from_truth(self.lidar.lidar, self.dem, self.lidar.truth())
         assert f is not None
-        return np.asarray(f.points_S)
+        return np.asarray(f.points_S, dtype=np.float32).astype(np.float64)
 
 
 def nav_body(sim: Simulator, cfg: dict[str, Any]) -> str:

@@ -29,12 +29,12 @@ from msgs_config.scenario import (
     LandingGearSpec,
     LidarSpec,
     Scenario,
-    ScenarioError,
     TerrainSpec,
 )
 from msgs_config.site_frame import SiteFrame
 from sensors_hda.lidar import FlashLidar, LidarConfig, LidarFrame
-from sensors_hda.terrain import Dem, load_dem, synthetic_dem
+from sensors_hda.terrain import Dem
+from sensors_hda.terrain_spec import dem_from_spec, lidar_config_from_spec
 
 G0_MPS2 = 9.80665
 
@@ -50,28 +50,9 @@ def site_frame_from_scenario(sc: Scenario, omega_radps: float) -> SiteFrame:
     return SiteFrame(np.asarray(r, dtype=float), np.asarray(R_PE, dtype=float).T, omega_radps)
 
 
-_DEM_CACHE: dict[str, Dem] = {}
-
-
 def load_terrain(spec: TerrainSpec, base_dir: str) -> Dem:
-    """The scenario's DEM (synthetic, seeded, or a .npz file); errors name the key."""
-    if spec.file is not None:
-        from pathlib import Path
-
-        p = Path(spec.file)
-        if not p.is_absolute():
-            p = Path(base_dir) / p
-        try:
-            return load_dem(p)
-        except (OSError, ValueError) as exc:
-            raise ScenarioError(f"terrain.file: {exc}") from None
-    assert spec.synthetic is not None
-    key = spec.synthetic.model_dump_json()
-    if key not in _DEM_CACHE:  # a campaign reuses a seed's DEM (generation ~1.5 s)
-        if len(_DEM_CACHE) > 4:
-            _DEM_CACHE.clear()
-        _DEM_CACHE[key] = synthetic_dem(**spec.synthetic.model_dump())
-    return _DEM_CACHE[key]
+    """The scenario's DEM (``sensors_hda.terrain_spec.dem_from_spec``)."""
+    return dem_from_spec(spec, base_dir)
 
 
 def terrain_height_m(dem: Dem, x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -113,12 +94,7 @@ class LidarUnit:
 
 
 def lidar_config(spec: LidarSpec) -> LidarConfig:
-    return LidarConfig(n_rows=spec.n_rows, n_cols=spec.n_cols, fov_deg=spec.fov_deg,
-                       frame_rate_hz=spec.rate_hz, max_range_m=spec.max_range_m,
-                       range_sigma_m=spec.range_sigma_m, seed=spec.seed,
-                       boresight_B=tuple(spec.boresight_B),  # type: ignore[arg-type]
-                       column_axis_B=tuple(spec.column_axis_B),  # type: ignore[arg-type]
-                       position_B_m=tuple(spec.position_B_m))  # type: ignore[arg-type]
+    return lidar_config_from_spec(spec)
 
 
 def lidar_frame_from_truth(lidar: FlashLidar, dem: Dem, truth: list[float]) -> LidarFrame | None:

@@ -37,7 +37,7 @@ from msgs_config.topics import (
     line_tension_topic,
     nav_topic,
     rcs_topic,
-    run_topics,
+    scenario_record_topics,
 )
 
 
@@ -52,10 +52,26 @@ class MessageSink(Protocol):
 def record_topics(model: Model) -> list[TopicSpec]:
     """Every topic of a run's bag, in order: truth topics, then the flight-software topics when
     the scenario has flight software. Batch and SIL bags have exactly these."""
-    radar = model.scenario.sensors.radar
-    return run_topics([b.name for b in model.bodies], list(model.line_names),
-                      model.scenario.flight_software is not None,
-                      len(radar.off_axis_deg) if radar is not None else 0)
+    return scenario_record_topics(model.scenario)
+
+
+def bag_custom_data(model: Model) -> dict[str, str]:
+    """metadata.yaml ``custom_data`` of a run's bag: the scenario name and, with terrain, the
+    key ``terrain``: JSON ``{"spec": <scenario terrain section>, "base_dir": <where a DEM
+    file path is resolved>, "site_frame": <msgs_config.site_frame.SiteFrame.as_dict()>}`` so
+    that the bag tools can rebuild the DEM (deterministic) and place the run in the site frame."""
+    import json
+
+    sc = model.scenario
+    out = {"scenario": sc.name}
+    if sc.terrain is not None:
+        from edl_sim_node.app.hda_plant import site_frame_from_scenario
+        from edl_sim_node.dynamics.layout import EP_OMEGA
+
+        site = site_frame_from_scenario(sc, float(model.ep[EP_OMEGA]))
+        out["terrain"] = json.dumps({"spec": sc.terrain.model_dump(), "base_dir": sc.base_dir,
+                                     "site_frame": site.as_dict()})
+    return out
 
 
 def ns(t_s: float) -> int:
@@ -92,6 +108,10 @@ class BagRecorder:
             fsw.radar_listeners.append(self._record_radar)
         if fsw is not None:
             fsw.frame_listeners.append(self._record_frame)
+            fsw.lidar_listeners.append(self._record_lidar)
+            fsw.hda_listeners.append(self._record_hda)
+            fsw.descent_listeners.append(self._record_descent)
+        self._maps_written = 0
         self.samples = 0
 
     def record(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -147,5 +167,31 @@ class BagRecorder:
                                           field_of_view_rad=math.radians(spec.field_of_view_deg)):
             self.writer.write(topic, t_ns, data)
 
+    def _record_lidar(self, t_ns: int, points_S: np.ndarray) -> None:
+        from sensors_hda.hda_messages import lidar_message
+
+        self.writer.write(*_at(lidar_message(t_ns, points_S), t_ns))
+
+    def _record_hda(self, t_ns: int, hda: object, site: tuple[float, ...]) -> None:
+        """After a lidar frame: the safety map if a selection ran, then the current site."""
+        from sensors_hda.hda import HdaTask
+        from sensors_hda.hda_messages import hda_frame_messages
+
+        assert isinstance(hda, HdaTask)
+        for topic, data in hda_frame_messages(t_ns, hda, site, self._maps_written):
+            self.writer.write(topic, t_ns, data)
+        self._maps_written = len(hda.selections)
+
+    def _record_descent(self, t_ns: int, cmd: object) -> None:
+        from msgs_config.topics import DESCENT_FIELDS, descent_topic
+
+        spec = descent_topic()
+        self.writer.write(spec.name, t_ns, encode_named(t_ns, spec.frame_id, DESCENT_FIELDS,
+                                                        cmd.values()))  # type: ignore[attr-defined]
+
     def close(self) -> None:
         self.writer.close()
+
+
+def _at(msg: tuple[str, bytes], t_ns: int) -> tuple[str, int, bytes]:
+    return msg[0], t_ns, msg[1]

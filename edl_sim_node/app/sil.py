@@ -1,7 +1,8 @@
 """``edl-sim sil``: software in the loop. Starts every node in its own OS process, waits for the
 run, shuts everything down and reports.
 
-Processes: recorder, sequencer, guidance, controller, physics (``--external ROLE`` leaves a
+Processes: recorder, sequencer, guidance, controller, radar, lidar, hazard (those the scenario
+has), physics (``--external ROLE`` leaves a
 flight-software node out so a user can run their own from another terminal). Each runs with
 ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` (override with ``--discovery-range``, an explicit
 opt-in) and the run's own ``ROS_DOMAIN_ID`` (``--domain-id``, default: drawn from the pid), logs
@@ -22,6 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from edl_sim_node.app.flight_loop import build_fsw_config
+from edl_sim_node.app.recording import bag_custom_data
 from edl_sim_node.dynamics.model import Model
 from edl_sim_node.dynamics.simulator import Simulator
 from msgs_config.ros.common import LOCALHOST, ros_environment
@@ -32,9 +34,11 @@ MODULES = {
     "guidance": "gnc_nodes.nodes.guidance_node",
     "controller": "gnc_nodes.nodes.controller_node",
     "radar": "sensors_hda.nodes.radar_node",
+    "lidar": "sensors_hda.nodes.lidar_node",
+    "hazard": "sensors_hda.nodes.hazard_node",
     "physics": "edl_sim_node.nodes.physics_node",
 }
-FSW_ROLES = ("sequencer", "guidance", "controller", "radar")
+FSW_ROLES = ("sequencer", "guidance", "controller", "radar", "lidar", "hazard")
 
 
 @dataclass
@@ -72,20 +76,29 @@ def run_sil(model: Model, scenario_path: str, out: Path, *, external: tuple[str,
     cfg = build_fsw_config(Simulator(model), model.scenario.flight_software)
     cfg_path = out / "fsw_config.json"
     cfg_path.write_text(json.dumps(cfg))
+    custom_path = out / "bag_custom_data.json"
+    custom_path.write_text(json.dumps({**bag_custom_data(model), "mode": "sil"}))
     dom = default_domain_id() if domain_id is None else domain_id
     env = ros_environment(dom, discovery_range)
     scen = str(Path(scenario_path).resolve())
     params = {
-        "recorder": {"scenario": scen, "bag": str((out / "bag").resolve())},
+        "recorder": {"scenario": scen, "bag": str((out / "bag").resolve()),
+                     "custom_data": str(custom_path.resolve())},
         "sequencer": {"config": str(cfg_path.resolve())},
         "guidance": {"config": str(cfg_path.resolve())},
         "controller": {"config": str(cfg_path.resolve())},
         "radar": {"scenario": scen},
+        "lidar": {"scenario": scen},
+        "hazard": {"config": str(cfg_path.resolve())},
         "physics": {"scenario": scen, "config": str(cfg_path.resolve()),
                     "out": str(out.resolve()), "answer_timeout_s": str(float(answer_timeout_s)),
                     "end_time_s": str(float(end_time_s))},
     }
-    roles = [r for r in FSW_ROLES if r != "radar" or model.scenario.sensors.radar is not None]
+    sc = model.scenario
+    present = {"radar": sc.sensors.radar is not None,
+               "lidar": sc.sensors.lidar is not None and "lidar" in cfg,
+               "hazard": "hda" in cfg and "lidar" in cfg}
+    roles = [r for r in FSW_ROLES if present.get(r, True)]
     order = ["recorder", *[r for r in roles if r not in external], "physics"]
     procs: dict[str, subprocess.Popen[bytes]] = {}
     logs: dict[str, Path] = {}

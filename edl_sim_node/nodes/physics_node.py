@@ -44,6 +44,8 @@ class RemoteFlightSoftware:
         self.body = body
         self.miss_at_mortar_fire_m: float | None = None
         self.control: Any = None
+        self.hda_plant: Any = None
+        self.hda_enabled: bool | None = None
 
 
 class _Rcs:
@@ -60,15 +62,26 @@ def _main() -> int:
 
     from edl_sim_node.app.analysis import MissionAnalysis, distance_to_target_m
     from edl_sim_node.app.batch import build_summary, drive
-    from edl_sim_node.app.flight_loop import RadarUnit, apply_command, nav_body, navigate
+    from edl_sim_node.app.flight_loop import (
+        HdaPlant,
+        RadarUnit,
+        apply_command,
+        nav_body,
+        navigate,
+    )
     from edl_sim_node.app.recording import BagRecorder, record_topics
     from edl_sim_node.dynamics.layout import EP_OMEGA
     from edl_sim_node.dynamics.model import compile_model
     from edl_sim_node.dynamics.simulator import SimulationError, Simulator
-    from msgs_config.conversions import decode_named, encode_named
+    from msgs_config.conversions import decode_named, decode_point_stamped, encode_named
     from msgs_config.scenario import ScenarioError, load_scenario
     from msgs_config.topics import (
+        LIDAR_TRUTH_FIELDS,
+        descent_topic,
         guidance_topic,
+        lidar_points_topic,
+        lidar_truth_topic,
+        selected_site_topic,
         nav_topic,
         radar_truth_topic,
         radar_velocity_topic,
@@ -117,6 +130,9 @@ def _main() -> int:
 
     recorder = BagRecorder(sim, None, sink=Sink())
     remote = RemoteFlightSoftware(body)
+    plant = HdaPlant.build(sim, cfg)
+    remote.hda_plant = plant
+    remote.hda_enabled = bool(cfg["hda"]["enabled"]) if "hda" in cfg else None
     analysis = MissionAnalysis(sim, remote)  # type: ignore[arg-type]
     nav_spec = nav_topic()
     nav_pub = node.create_publisher(msg_class(nav_spec.msgtype), nav_spec.name,
@@ -124,7 +140,33 @@ def _main() -> int:
     done_spec = sim_done_topic()
     done_pub = node.create_publisher(msg_class(done_spec.msgtype), done_spec.name,
                                      qos_profile(done_spec))
-    answers: dict[str, dict[int, list[Any]]] = {r: {} for r in (*ROLES, "radar")}
+    answers: dict[str, dict[int, list[Any]]] = {
+        r: {} for r in (*ROLES, "radar", "lidar", "hazard", "descent")}
+    lidar_every = int(cfg.get("lidar", {}).get("every", 0))
+    has_lidar = plant is not None and plant.lidar is not None and lidar_every > 0
+    has_hda = "hda" in cfg and has_lidar
+    has_descent = "descent" in cfg
+    lt_spec = lidar_truth_topic()
+    lt_pub = node.create_publisher(msg_class(lt_spec.msgtype), lt_spec.name,
+                                   qos_profile(lt_spec))
+    if has_lidar:
+        lp = lidar_points_topic()
+
+        def on_cloud(data: bytes) -> None:
+            answers["lidar"][raw_stamp_ns(data)] = []
+
+        node.create_subscription(msg_class(lp.msgtype), lp.name, on_cloud, qos_profile(lp),
+                                 raw=True)
+    if has_hda:
+        st = selected_site_topic()
+
+        def on_site(data: bytes) -> None:
+            t_ns, _, xyz = decode_point_stamped(data)
+            answers["hazard"][t_ns] = [float(x) for x in xyz]
+
+        node.create_subscription(msg_class(st.msgtype), st.name, on_site, qos_profile(st),
+                                 raw=True)
+    relay: dict[str, Any] = {"site": (), "relayed": ()}
     radar_spec = model.scenario.sensors.radar
     radar_unit = RadarUnit(sim, radar_spec) if radar_spec is not None else None
     radar_every = int(cfg.get("radar", {}).get("every", 0))
@@ -149,6 +191,8 @@ def _main() -> int:
     listen("sequencer", sequencer_command_topic(), False)
     listen("guidance", guidance_topic(), True)
     listen("controller", rcs_topic(), True)
+    if has_descent:
+        listen("descent", descent_topic(), True)
     ex = make_executor()
     ex.add_node(node)
 
@@ -167,6 +211,12 @@ def _main() -> int:
             missing.append("recorder")
         if radar_unit is not None and rt_pub.get_subscription_count() < 1:
             missing.append("radar")
+        if has_lidar and lt_pub.get_subscription_count() < 1:
+            missing.append("lidar")
+        if has_hda and node.count_publishers(selected_site_topic().name) < 1:
+            missing.append("hazard")
+        if has_descent and node.count_publishers(descent_topic().name) < 1:
+            missing.append("controller (descent)")
         if not missing:
             break
         if time.monotonic() - t0 > discovery_timeout:
@@ -190,12 +240,32 @@ def _main() -> int:
         frame["k"] += 1
         events = tuple(pending)
         pending.clear()
-        if sim.status.get(body) != "free":
+        nb = nav_body(sim, cfg)
+        if sim.status.get(nb) != "free":
             return
-        nav = navigate(sim, nav_body(sim, cfg), k, events)
+        if plant is not None:
+            plant.frame_start()
+            if sim.status.get(nb) != "free":  # touched down at this frame's contact update
+                return
+        nav = navigate(sim, nb, k, events)
+        if relay["site"]:
+            nav = dc_replace(nav, site_E_m=relay["site"])
+            if relay["site"] != relay["relayed"]:
+                relay["relayed"] = relay["site"]
+                analysis.note_site(nav.t_s, relay["site"], nb)
         t_ns = round(sim.t * 1e9)
         need = ["sequencer", "controller"] + (["guidance"] if k % g_every == 0 else [])
+        if has_descent:
+            need.append("descent")
         requests = []
+        if has_lidar and plant is not None and plant.lidar_due(k, lidar_every):
+            truth = plant.lidar.truth()
+            requests.append((lt_pub, encode_named(t_ns, lt_spec.frame_id,
+                                                  list(LIDAR_TRUTH_FIELDS), truth)))
+            nav = dc_replace(nav, lidar_frame=True)
+            need.append("lidar")
+            if has_hda:
+                need.append("hazard")
         if radar_unit is not None and radar_every and k % radar_every == 0 \
                 and radar_unit.available():
             truth = radar_unit.truth()
@@ -227,10 +297,19 @@ def _main() -> int:
                 remote.miss_at_mortar_fire_m = distance_to_target_m(
                     cfg["target"], nav.t_s, nav.r_N, float(model.ep[EP_OMEGA]))
         rcs = answers["controller"].pop(t_ns)
-        sim.extM_B[sim.body_index(body)] = np.array(rcs[0:3])
+        if sim.status.get(body) == "free":
+            sim.extM_B[sim.body_index(body)] = np.array(rcs[0:3])
         remote.control = _Rcs(rcs)
         answers["guidance"].pop(t_ns, None)
         answers["radar"].pop(t_ns, None)
+        answers["lidar"].pop(t_ns, None)
+        site = answers["hazard"].pop(t_ns, None)
+        if site is not None and tuple(site) != (0.0, 0.0, 0.0):  # (0, 0, 0): none selected yet
+            relay["site"] = tuple(site)
+        if has_descent:
+            d = answers["descent"].pop(t_ns)
+            if plant is not None and plant.engine is not None:
+                plant.engine.apply(d[0], np.array(d[5:8]))
 
     end = end_time if end_time > 0 else model.scenario.integration.end_time_s
 

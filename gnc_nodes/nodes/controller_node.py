@@ -1,16 +1,26 @@
 """Phase-plane RCS controller node: answers every navigation frame with the body torque to hold
-until the next frame; on guidance frames it first waits for that frame's guidance command.
+until the next frame; on guidance frames it first waits for that frame's guidance command. With
+a powered descent in the configuration it also runs the descent flight software
+(``gnc_nodes.fsw.DescentFsw``: divert, ZEM/ZEV, terminal descent, thrust-vector attitude
+control) and answers every frame with the engine command on ``/edl/gnc/descent`` after the RCS
+answer.
 
     python -m gnc_nodes.nodes.controller_node --ros-args -p config:=FSW_CONFIG.json
 """
 
 from __future__ import annotations
 
-from gnc_nodes.fsw import ControllerTask, GuidanceTask, NavFrame
+from gnc_nodes.fsw import ControllerTask, DescentFsw, GuidanceTask, NavFrame
 from gnc_nodes.nodes.common import FrameReplies, load_config, publisher, spin, subscribe_nav
 from msgs_config.conversions import decode_named
 from msgs_config.ros.common import msg_class, qos_profile, run
-from msgs_config.topics import RCS_FIELDS, guidance_topic, rcs_topic
+from msgs_config.topics import (
+    DESCENT_FIELDS,
+    RCS_FIELDS,
+    descent_topic,
+    guidance_topic,
+    rcs_topic,
+)
 
 NODE = "controller"
 
@@ -23,6 +33,8 @@ def _main() -> int:
     cfg = load_config(node)
     task = ControllerTask(cfg)
     send = publisher(node, rcs_topic())
+    descent = DescentFsw(cfg) if "descent" in cfg.raw else None
+    send_descent = publisher(node, descent_topic()) if descent is not None else None
     bank = {"t_ns": -1, "value": 0.0}
     waiting: list[tuple[NavFrame, int]] = []
 
@@ -31,6 +43,9 @@ def _main() -> int:
     def answer(nav: NavFrame, t_ns: int) -> None:
         task.step(nav, bank["value"])
         replies.send(send, t_ns, list(RCS_FIELDS), task.values())
+        if descent is not None and send_descent is not None:
+            cmd = descent.step(nav)
+            replies.send(send_descent, t_ns, list(DESCENT_FIELDS), cmd.values())
 
     def on_nav(nav: NavFrame, t_ns: int) -> None:
         if replies.is_repeat(nav.k):

@@ -21,7 +21,7 @@ from msgs_config.ros.common import (
     raw_stamp_ns,
     run,
 )
-from msgs_config.topics import run_topics, sim_done_topic
+from msgs_config.topics import scenario_record_topics, sim_done_topic
 
 NODE = "recorder"
 
@@ -40,6 +40,7 @@ def _main() -> int:
     node = rclpy.create_node(NODE)
     scen = declare(node, "scenario", "", "scenario YAML of the run (topic list)")
     bag = declare(node, "bag", "", "output bag directory (must not exist)")
+    custom_path = declare(node, "custom_data", "", "JSON file of extra metadata custom_data")
     if not scen:
         raise NodeParameterError("parameter 'scenario' is required (a scenario YAML path)")
     if not bag:
@@ -50,11 +51,20 @@ def _main() -> int:
         sc = load_scenario(scen)
     except ScenarioError as exc:
         raise NodeParameterError(f"parameter 'scenario': {exc}") from None
-    radar = sc.sensors.radar
-    topics = run_topics([b.name for b in sc.bodies], [ln.name for ln in sc.lines],
-                        sc.flight_software is not None,
-                        len(radar.off_axis_deg) if radar is not None else 0)
-    writer = BagWriter(Path(bag), topics, custom_data={"scenario": sc.name, "mode": "sil"})
+    topics = scenario_record_topics(sc)
+    custom = {"scenario": sc.name, "mode": "sil"}
+    if custom_path:
+        import json
+
+        try:
+            loaded = json.loads(Path(custom_path).read_text())
+        except (OSError, ValueError) as exc:
+            raise NodeParameterError(f"parameter 'custom_data': {custom_path}: {exc}") from None
+        if not isinstance(loaded, dict) or not all(isinstance(v, str) for v in loaded.values()):
+            raise NodeParameterError(f"parameter 'custom_data': {custom_path}: expected a JSON "
+                                     "object of strings")
+        custom.update(loaded)
+    writer = BagWriter(Path(bag), topics, custom_data=custom)
     done: list[float] = []
     subs = []
     try:

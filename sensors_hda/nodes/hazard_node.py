@@ -1,0 +1,123 @@
+"""Hazard-detection node: for each lidar frame (a navigation frame flagged ``lidar_frame``) it
+takes that frame's point cloud and navigated pose, runs ``sensors_hda.hda.HdaTask.process``
+(elevation map, and at the selection altitudes the safety map and site selection) and answers
+with the site the descent flies to (``/edl/hda/site``, PointStamped in site_enu), after the
+safety map (``/edl/hda/safety_map``, OccupancyGrid, latched) when a selection ran.
+
+    python -m sensors_hda.nodes.hazard_node --ros-args -p config:=FSW_CONFIG.json
+
+The configuration is the flight-software JSON of ``edl-sim sil`` (keys ``hda`` and ``site``).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from msgs_config.conversions import decode_named, decode_point_cloud
+from msgs_config.ros.common import (
+    NodeParameterError,
+    declare,
+    make_executor,
+    msg_class,
+    qos_profile,
+    run,
+)
+from msgs_config.topics import (
+    lidar_points_topic,
+    nav_topic,
+    safety_map_topic,
+    selected_site_topic,
+)
+
+NODE = "hazard"
+#: nav_topic field indices used here (gnc_nodes.fsw.NAV_FIELDS order; checked at start-up)
+_NAV = {"t_s": 0, "r": 1, "v": 4, "q": 7, "frame": 22, "lidar_frame": 24}
+
+
+def _main() -> int:
+    import numpy as np
+    import rclpy
+
+    from sensors_hda.hda import HdaConfig, HdaTask
+    from sensors_hda.hda_messages import hda_frame_messages
+    from msgs_config.site_frame import SiteFrame
+
+    rclpy.init()
+    node = rclpy.create_node(NODE)
+    path = declare(node, "config", "", "flight-software config JSON (written by edl-sim sil)")
+    if not path:
+        raise NodeParameterError("parameter 'config' is required (flight-software config JSON)")
+    try:
+        d = json.loads(Path(path).read_text())
+        task = HdaTask(HdaConfig.from_dict(d["hda"]), SiteFrame.from_dict(d["site"]))
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise NodeParameterError(f"parameter 'config': {path}: no usable 'hda' / 'site' keys "
+                                 f"({type(exc).__name__}: {exc})") from None
+    pubs = {s.name: node.create_publisher(msg_class(s.msgtype), s.name, qos_profile(s))
+            for s in (safety_map_topic(), selected_site_topic())}
+    navs: dict[int, list[float]] = {}
+    clouds: dict[int, Any] = {}
+    state: dict[str, Any] = {"last_t": -1, "sent": [], "site": ()}
+
+    def try_process(t_ns: int) -> None:
+        if t_ns not in navs or t_ns not in clouds:
+            return
+        v = navs.pop(t_ns)
+        pts = clouds.pop(t_ns)
+        for old in [k for k in navs if k < t_ns]:
+            navs.pop(old)
+        for old in [k for k in clouds if k < t_ns]:
+            clouds.pop(old)
+        maps = len(task.selections)
+        site = task.process(v[0], np.asarray(v[1:4]), np.asarray(v[4:7]), np.asarray(v[7:11]),
+                            pts)
+        if site is not None:
+            state["site"] = site
+        msgs = hda_frame_messages(t_ns, task, state["site"], maps)
+        state["last_t"], state["sent"] = t_ns, msgs
+        for topic, data in msgs:
+            pubs[topic].publish(data)
+
+    def on_nav(data: bytes) -> None:
+        t_ns, dd = decode_named(data)
+        names = list(dd.keys())
+        if names[_NAV["lidar_frame"]] != "lidar_frame":
+            raise RuntimeError(f"navigation fields changed: {names[:26]}")
+        vals = list(dd.values())
+        if vals[_NAV["lidar_frame"]] < 0.5:
+            return
+        if t_ns == state["last_t"]:  # a re-sent request: answer again
+            for topic, msg in state["sent"]:
+                pubs[topic].publish(msg)
+            return
+        if t_ns < state["last_t"]:
+            return
+        navs[t_ns] = vals
+        try_process(t_ns)
+
+    def on_cloud(data: bytes) -> None:
+        t_ns, _, pts = decode_point_cloud(data)
+        if t_ns <= state["last_t"]:
+            return
+        clouds[t_ns] = pts
+        try_process(t_ns)
+
+    nt, lp = nav_topic(), lidar_points_topic()
+    node.create_subscription(msg_class(nt.msgtype), nt.name, on_nav, qos_profile(nt), raw=True)
+    node.create_subscription(msg_class(lp.msgtype), lp.name, on_cloud, qos_profile(lp), raw=True)
+    node.get_logger().info("hazard detection ready")
+    ex = make_executor()
+    ex.add_node(node)
+    while rclpy.ok():
+        ex.spin_once(timeout_sec=0.5)
+    return 0
+
+
+def main() -> None:
+    run(NODE, _main)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,46 @@
+"""The scenario's terrain and lidar sections -> ``terrain.Dem`` and ``lidar.LidarConfig``.
+
+Shared by the plant (batch mode, the SIL physics node) and the SIL lidar node, so that both
+build the same DEM and the same sensor. A synthetic DEM is deterministic in its parameters and
+seed; the last few are cached in-process (generation of the 1024 m DEM at 0.5 m: ~1.5 s).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from msgs_config.scenario import LidarSpec, ScenarioError, TerrainSpec
+from sensors_hda.lidar import LidarConfig
+from sensors_hda.terrain import Dem, load_dem, synthetic_dem
+
+_CACHE: dict[str, Dem] = {}
+
+
+def dem_from_spec(spec: TerrainSpec, base_dir: str) -> Dem:
+    """The DEM of a ``terrain`` section: ``synthetic`` parameters or a ``file`` (.npz, relative
+    to ``base_dir``). A bad file raises ScenarioError naming ``terrain.file``."""
+    if spec.file is not None:
+        p = Path(spec.file)
+        if not p.is_absolute():
+            p = Path(base_dir) / p
+        try:
+            return load_dem(p)
+        except (OSError, ValueError) as exc:
+            raise ScenarioError(f"terrain.file: {exc}") from None
+    assert spec.synthetic is not None
+    key = spec.synthetic.model_dump_json()
+    if key not in _CACHE:
+        if len(_CACHE) >= 4:
+            _CACHE.clear()
+        _CACHE[key] = synthetic_dem(**spec.synthetic.model_dump())
+    return _CACHE[key]
+
+
+def lidar_config_from_spec(spec: LidarSpec) -> LidarConfig:
+    """``LidarConfig`` of a ``sensors.lidar`` section."""
+    return LidarConfig(n_rows=spec.n_rows, n_cols=spec.n_cols, fov_deg=spec.fov_deg,
+                       frame_rate_hz=spec.rate_hz, max_range_m=spec.max_range_m,
+                       range_sigma_m=spec.range_sigma_m, seed=spec.seed,
+                       boresight_B=tuple(spec.boresight_B),  # type: ignore[arg-type]
+                       column_axis_B=tuple(spec.column_axis_B),  # type: ignore[arg-type]
+                       position_B_m=tuple(spec.position_B_m))  # type: ignore[arg-type]
