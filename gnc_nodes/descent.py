@@ -76,9 +76,9 @@ class DescentConfig:
     def from_dict(cls, d: dict[str, Any]) -> DescentConfig:
         g = dict(d["guidance"])
         return cls(guidance=PoweredDescentConfig(**g), mass_kg=float(d["mass_kg"]),
-                   inertia_diag_kg_m2=tuple(d["inertia_diag_kg_m2"]),  # type: ignore[arg-type]
-                   thrust_axis_B=tuple(d["thrust_axis_B"]),  # type: ignore[arg-type]
-                   max_torque_Nm=tuple(d["max_torque_Nm"]),  # type: ignore[arg-type]
+                   inertia_diag_kg_m2=tuple(d["inertia_diag_kg_m2"]),
+                   thrust_axis_B=tuple(d["thrust_axis_B"]),
+                   max_torque_Nm=tuple(d["max_torque_Nm"]),
                    divert_tilt_rad=float(d["divert_tilt_rad"]),
                    divert_duration_s=float(d["divert_duration_s"]),
                    divert_throttle=float(d["divert_throttle"]),

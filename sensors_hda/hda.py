@@ -11,8 +11,9 @@ nominal site (E origin). When the navigated height above the nominal site first 
 of ``selection_altitudes_m`` (e.g. 500, 300, 150 m) the safety map is computed
 (:func:`sensors_hda.hazard.safety_map`) and the sites ranked (:func:`rank_sites`: cost weighs
 the safety margin, the distance from the nominal site and the divert delta-v from the site the
-descent is currently flying to, with a time to go of h / (10 m/s), at least 5 s); the best one becomes the selected site (returned by :meth:`HdaTask.update`),
-with its height from the pad-plane fit. With no safe site the previous selection is kept (and
+descent is currently flying to, with a time to go of h / (10 m/s), at least 5 s); the best one
+becomes the selected site (returned by :meth:`HdaTask.update`), with its height from the
+pad-plane fit. With no safe site the previous selection is kept (and
 counted in ``no_site_count``). ``enabled = False`` (HDA off): the map is still built (for the
 record) but no site is ever selected, so the lander flies to the nominal site.
 """
@@ -57,9 +58,9 @@ class HdaConfig:
                    cell_m=float(d["cell_m"]), hazard=HazardConfig(**d["hazard"]),
                    weights=RankWeights(**d["weights"]),
                    selection_altitudes_m=tuple(float(a) for a in d["selection_altitudes_m"]),
-                   boresight_B=tuple(d["boresight_B"]),  # type: ignore[arg-type]
-                   column_axis_B=tuple(d["column_axis_B"]),  # type: ignore[arg-type]
-                   position_B_m=tuple(d["position_B_m"]))  # type: ignore[arg-type]
+                   boresight_B=tuple(d["boresight_B"]),
+                   column_axis_B=tuple(d["column_axis_B"]),
+                   position_B_m=tuple(d["position_B_m"]))
 
 
 @dataclass

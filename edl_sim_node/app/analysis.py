@@ -273,9 +273,7 @@ def _released_canopies(m: Any) -> list[tuple[str, str, str, float]]:
     """(event, body, canopy, radii sum) for every event that deactivates lines between a body
     with geometry and a point-mass confluence whose other lines lead to an inflating canopy."""
     out: list[tuple[str, str, str, float]] = []
-    lp_ends = {}
-    for j, ln in enumerate(m.scenario.lines):
-        lp_ends[ln.name] = (ln.a.body, ln.b.body)
+    lp_ends = {ln.name: (ln.a.body, ln.b.body) for ln in m.scenario.lines}
     for e in m.scenario.events:
         for act in e.actions:
             if act.deactivate_line is None:

@@ -27,7 +27,7 @@ EVENT_ORDER = [
     "entry_interface", "guidance_start", "mortar_fire_supersonic", "line_stretch_supersonic",
     "full_inflation_supersonic", "subsonic_deploy", "backshell_separation",
     "line_stretch_subsonic", "full_inflation_subsonic", "heat_shield_jettison", "chute_cutoff",
-    "lander_500m_agl",
+    "powered_descent_start", "lander_500m_agl", "touchdown",
 ]
 
 
@@ -47,7 +47,7 @@ def test_run_completes_with_every_event_in_order(nominal: tuple[RunResult, Path]
     assert res.error is None
     names = [e["name"] for e in res.summary["events"]]
     assert [n for n in names if n in EVENT_ORDER] == EVENT_ORDER
-    assert {"backshell_impact", "heat_shield_impact"} <= set(names)
+    assert {"backshell_impact", "heat_shield_impact", "subsonic_chute_impact"} <= set(names)
 
 
 @pytest.mark.parametrize("band", [
@@ -93,8 +93,16 @@ def test_bag_holds_states_tensions_gnc_and_events(nominal: tuple[RunResult, Path
     # flight-software traffic as the SIL nodes publish it: guidance at 1 Hz, controller and
     # navigation frames at 40 Hz, while the entry vehicle flies (538 s)
     assert 500 < counts["/edl/gnc/guidance"] < 560
-    assert counts["/edl/gnc/rcs"] == counts["/edl/fsw/nav"] > 20000
-    assert counts["/edl/events"] >= len(EVENT_ORDER) - 2
+    assert counts["/edl/gnc/rcs"] == counts["/edl/fsw/nav"] == counts["/edl/gnc/descent"] > 20000
+    assert counts["/edl/events"] >= len(EVENT_ORDER) - 4
+    # a lidar cloud and a site message per lidar frame (5 Hz from heat-shield jettison to
+    # touchdown), a safety map per site selection
+    s = nominal[0].summary
+    ev = {e["name"]: e["time_s"] for e in s["events"]}
+    frames = (ev["touchdown"] - ev["heat_shield_jettison"]) * 5.0
+    assert abs(counts["/edl/hda/lidar/points"] - frames) <= 2
+    assert counts["/edl/hda/site"] == counts["/edl/hda/lidar/points"]
+    assert counts["/edl/hda/safety_map"] == 3
 
 
 def test_radar_altitude_cut_off(nominal: tuple[RunResult, Path]) -> None:
@@ -125,3 +133,21 @@ def test_rcs_holds_trim_and_reports_propellant(nominal: tuple[RunResult, Path]) 
     assert -17.0 < s["angles"]["entry_trim_aoa_deg"] < -13.0
     assert 0.0 < s["rcs"]["propellant_kg"] < 100.0
     assert sum(s["rcs"]["firings"]) > 0
+
+
+def test_lands_safely_on_the_selected_site(nominal: tuple[RunResult, Path]) -> None:
+    """End to end: chute cut-off, powered descent, HDA, touchdown within the gear's limits."""
+    s = nominal[0].summary
+    td = s["touchdown"]
+    assert td["safe"], td["reasons"]
+    assert td["velocity_mps"] < 1.0 and td["horizontal_velocity_mps"] < 0.5
+    assert td["tilt_deg"] < 15.0 and td["slope_deg"] < 15.0 and td["max_rock_height_m"] < 0.4
+    assert td["distance_to_selected_site_m"] < 1.0 and td["on_dem"]
+    hda = s["hda"]
+    assert hda["enabled"] and hda["sites_selected"] >= 1
+    assert 450.0 < hda["first_selection_altitude_agl_m"] <= 500.0
+    assert hda["final_divert_m"] == pytest.approx(td["distance_to_target_m"], abs=1.0)
+    # propellant: more than hovering for the descent's duration would not need, less than
+    # the tank (400 kg); the lander's mass fell by exactly that
+    assert 50.0 < s["propellant_used_kg"] < 400.0
+    assert s["clearance"]["lander-subsonic_chute"]["recontact"] is False
