@@ -81,11 +81,11 @@ def _main() -> int:
         guidance_topic,
         lidar_points_topic,
         lidar_truth_topic,
-        selected_site_topic,
         nav_topic,
         radar_truth_topic,
         radar_velocity_topic,
         rcs_topic,
+        selected_site_topic,
         sequencer_command_topic,
         sim_done_topic,
     )

@@ -40,9 +40,9 @@ def _main() -> int:
     import numpy as np
     import rclpy
 
+    from msgs_config.site_frame import SiteFrame
     from sensors_hda.hda import HdaConfig, HdaTask
     from sensors_hda.hda_messages import hda_frame_messages
-    from msgs_config.site_frame import SiteFrame
 
     rclpy.init()
     node = rclpy.create_node(NODE)
