@@ -95,7 +95,34 @@ def print_run_summary(s: dict[str, object], out: Path) -> None:
         from edl_sim_node.app.paper_targets import check_bands, format_bands
 
         print(format_bands(check_bands(s)))
+    td = s.get("touchdown")
+    if isinstance(td, dict):
+        print(format_touchdown(s))
     print(f"wrote {out / 'summary.json'}, {out / 'events.json'}, {out / 'bag'}")
+
+
+def format_touchdown(s: dict[str, object]) -> str:
+    """The touchdown verdict, hazard detection and propellant lines of a run summary."""
+    td = s["touchdown"]
+    assert isinstance(td, dict)
+    verdict = "landed safely" if td["safe"] else "NOT SAFE: " + "; ".join(td["reasons"])
+    out = [f"touchdown at t = {td['time_s']:.3f} s: {verdict}",
+           f"  vertical {td['velocity_mps']:.3f} m/s, horizontal "
+           f"{td['horizontal_velocity_mps']:.3f} m/s, tilt {td['tilt_deg']:.2f} deg, slope "
+           f"{td['slope_deg']:.2f} deg, largest rock {td['max_rock_height_m']:.2f} m, "
+           f"{td['distance_to_target_m']:.1f} m from the target"
+           + (f", {td['distance_to_selected_site_m']:.2f} m from the selected site"
+              if "distance_to_selected_site_m" in td else "")]
+    hda = s.get("hda")
+    if isinstance(hda, dict):
+        first = hda.get("first_selection_altitude_agl_m")
+        out.append(f"  hazard detection {'on' if hda['enabled'] else 'off'}: "
+                   f"{hda['sites_selected']} site(s) selected"
+                   + (f", first at {first:.0f} m AGL" if first is not None else "")
+                   + f", final divert {hda['final_divert_m']:.1f} m")
+    if "propellant_used_kg" in s:
+        out.append(f"  descent propellant used {s['propellant_used_kg']:.1f} kg")
+    return "\n".join(out)
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
