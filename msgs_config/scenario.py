@@ -835,6 +835,11 @@ def check_references(sc: Scenario, source: str) -> None:
             errs.append("flight_software.powered_descent: needs a 'terrain' section (the site)")
         if fs.lander_body is None:
             errs.append("flight_software.powered_descent: needs flight_software.lander_body")
+        elif not any(e.when.terrain_contact is not None
+                     and e.when.terrain_contact.body == fs.lander_body for e in sc.events):
+            errs.append("flight_software.powered_descent: needs an event with a "
+                        f"'terrain_contact' trigger on {fs.lander_body!r} (the engines stop at "
+                        "touchdown)")
     if fs is not None and fs.hda is not None and sc.sensors.lidar is None:
         errs.append("flight_software.hda: needs a lidar (sensors.lidar)")
     for p_i, ph in enumerate(sc.integration.phase_steps):

@@ -15,7 +15,13 @@ from edl_sim_node.environment import mars
 from gnc_nodes.descent import DescentConfig, DescentTask, attitude_torque_B
 from gnc_nodes.powered_descent import G0_MPS2, PoweredDescentConfig
 from gnc_nodes.sequencer import Sequencer, SequencerConfig
-from msgs_config.scenario import DescentEnginesSpec, ScenarioError
+from msgs_config.scenario import (
+    SCENARIO_DIR,
+    DescentEnginesSpec,
+    ScenarioError,
+    load_scenario,
+    scenario_from_dict,
+)
 from msgs_config.site_frame import SiteFrame
 from sensors_hda.hazard import HazardConfig
 from sensors_hda.hda import HdaConfig, HdaTask
@@ -258,6 +264,10 @@ def test_scenario_errors_name_the_missing_section(plane_dem: tuple[Path, float])
             {"name": "touchdown", "when": {"terrain_contact": {"body": "lander"}}}]))
     with pytest.raises(ScenarioError, match=r"sensors\.lidar: a lidar needs a .terrain."):
         make_model(vacuum(bodies=body, sensors={"lidar": {"body": "lander"}}))
+    nominal = load_scenario("msl_nominal").model_dump(mode="python", exclude_none=True)
+    nominal["events"] = [e for e in nominal["events"] if e["name"] != "touchdown"]
+    with pytest.raises(ScenarioError, match="needs an event with a 'terrain_contact' trigger"):
+        scenario_from_dict(nominal, source="x.yaml", base_dir=SCENARIO_DIR)
     with pytest.raises(ScenarioError, match=r"terrain: .*exactly one of 'synthetic' or 'file'"):
         make_model(vacuum(bodies=body, terrain={"site": {"latitude_deg": 0.0,
                                                          "longitude_deg": 0.0}}))
