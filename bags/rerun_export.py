@@ -44,6 +44,35 @@ far from the origin the planet's curvature puts the trajectory below it (about d
   ``plots/mach/<body>``, ``plots/dynamic_pressure/<body>`` [Pa], ``plots/altitude_agl/<body>``
   [m], ``plots/bank/command`` and ``plots/bank/navigated`` [deg].
 * ``events``: one ``TextLog`` per event of ``/edl/events`` at its stamp.
+
+Landing site (bags whose ``custom_data`` has ``terrain``: the site frame E and the DEM's spec):
+
+* ``world/site``: a static ``Transform3D`` placing E (east-north-up at the site, origin on the
+  reference ground) in the scene: E -> inertial -> scene at the touchdown (else the lander's last
+  sample), a rigid map. Its children are logged in E. The scene removes the planet's rotation
+  with the rate it fits to the flight data, E with the exact one; the two drift apart by
+  ``|omega_fit - omega| R |t - t_ref|`` (``RerunExportResult.site_map_error_m``: the largest
+  distance between the lander drawn from N and from E over the descent, 0.10 m on the nominal
+  bag).
+* ``world/site/terrain``: the DEM (rebuilt from the spec) as a ``Mesh3D`` height field, 1 m
+  posting over 300 m x 300 m around the E origin (clipped to the DEM), vertex colours by height
+  with a baked hillshade, a skirt from its edge down below the reference ground.
+* ``world/site/lidar``: the points of each lidar frame in E (``Points3D`` at the frame's stamp,
+  the thinned subset :func:`bags.series.load_bag` keeps), coloured by height.
+* ``world/site/safety_map``: each safety map as points at its known cells' centres on the DEM
+  (red unsafe, green safe, paler = smaller margin), at its stamp.
+* ``world/site/selected_site`` (+ ``/pole``, 30 m): the site at each change of
+  ``/edl/hda/site``; ``world/site/target``: the nominal target (E origin);
+  ``world/site/touchdown``: the touchdown point at its event; ``world/site/descent_path``: the
+  lander's path from chute cut-off, one strip per descent phase.
+* ``world/ground`` then is the reference ground **tangent at the site** (E's z = 0 plane, top of
+  a 2 m plate) with a square hole where the terrain mesh is, instead of the plate at the ground
+  height under the scene origin: the landing site is kilometres from the origin (8.4 km on the
+  nominal bag), where the origin's tangent plane lies d^2 / 2R (10 m) above the real ground and
+  would bury the terrain; every body lands within 1 km of the site, where the site's tangent
+  plane is within 0.15 m of the reference ground.
+* time series: ``plots/descent_height/{above_site, above_dem}`` [m],
+  ``plots/descent_speed/{vertical, horizontal}`` [m/s], ``plots/descent/{throttle, phase}``.
 """
 
 from __future__ import annotations
@@ -60,7 +89,14 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from bags.series import BagData, NamedSeries, OdomSeries, load_bag
+from bags.series import (
+    BagData,
+    NamedSeries,
+    OdomSeries,
+    descent_track,
+    lidar_points_E,
+    load_bag,
+)
 from msgs_config.bag import BagError
 
 __all__ = [
@@ -136,6 +172,14 @@ class RerunExportResult:
     origin_t_ns: int = 0
     frame: str = ""  # "planet-fixed ENU" or "inertial ENU"
     frames: int = 0
+    #: landing site (bags with the site frame in custom_data): E origin in the scene, largest
+    #: distance between the lander drawn from E and from N over the descent, drop of the
+    #: reference ground at the site below the scene origin's ground plane, sizes
+    site_origin: tuple[float, float, float] | None = None
+    site_map_error_m: float = math.nan
+    ground_drop_m: float = math.nan
+    terrain_vertices: int = 0
+    lidar_points: int = 0
 
 
 # ------------------------------------------------------------------------------ quaternions
@@ -507,8 +551,24 @@ def export_rrd(bag_path: str | Path, rrd_path: str | Path, *,
                     static=True, strict=True)
             ents.append(f"world/trajectories/{body}")
 
+    # ---- time series helper
+    def series(path: str, t_ns: Any, y: Any, name: str, color: Any = None) -> None:
+        y = np.asarray(y, dtype=np.float64)
+        if not len(y):
+            return
+        cols(path, t_ns, rr.Scalars.columns(scalars=y))
+        rec.log(path, rr.SeriesLines(names=[name], colors=None if color is None else [color]),
+                static=True, strict=True)
+
+    # ---- landing site: terrain, lidar, safety map, sites, descent path (in E)
+    site_ground = False
+    if d.site_frame is not None:
+        site_ground = _log_site(rr, rec, d, frame, res, cols, at, series, t0, ground_z)
+        if site_ground:
+            ents.append("world/ground")
+
     # ---- ground plate around the parachute-phase footprint
-    if math.isfinite(ground_z):
+    if math.isfinite(ground_z) and not site_ground:
         ext = 2000.0
         for body, p in local.items():
             o = d.odom[body]
@@ -549,14 +609,6 @@ def export_rrd(bag_path: str | Path, rrd_path: str | Path, *,
         rec.log(path, rr.Clear(recursive=False), strict=True)
 
     # ---- time series
-    def series(path: str, t_ns: Any, y: Any, name: str, color: Any = None) -> None:
-        y = np.asarray(y, dtype=np.float64)
-        if not len(y):
-            return
-        cols(path, t_ns, rr.Scalars.columns(scalars=y))
-        rec.log(path, rr.SeriesLines(names=[name], colors=None if color is None else [color]),
-                static=True, strict=True)
-
     for j, (line, s) in enumerate(d.lines.items()):
         series(f"plots/tension/{line}", s.t_ns, s.tension_N, f"{line} [N]", _BODY_COLOURS[j % 10])
     for i, (body, f) in enumerate(d.flight.items()):
@@ -587,6 +639,301 @@ def export_rrd(bag_path: str | Path, rrd_path: str | Path, *,
     rec.flush()
     rec.disconnect()
     return res
+
+
+# ------------------------------------------------------------------------- landing site (E)
+
+_TERRAIN_HALF_M = 150.0
+_TERRAIN_POSTING_M = 1.0
+_SITE_COLOUR = (31, 119, 180)
+_PHASE_RGB = {0: (150, 150, 150), 1: (253, 141, 60), 2: (66, 146, 198), 3: (65, 171, 93),
+              4: (128, 125, 186)}
+_PHASE_NAMES = {0: "coast", 1: "divert", 2: "approach", 3: "terminal", 4: "touchdown"}
+# cividis-like ramp for the terrain, magma-like for the lidar points (t in [0, 1])
+_RAMP_TERRAIN = np.array([[0, 34, 78], [60, 77, 110], [124, 123, 120], [188, 175, 111],
+                          [253, 231, 55]], dtype=float)
+_RAMP_POINTS = np.array([[90, 20, 120], [200, 40, 110], [250, 110, 60], [252, 190, 40],
+                         [252, 253, 191]], dtype=float)
+
+
+def _ramp(x: Any, ramp: FloatArray) -> npt.NDArray[np.uint8]:
+    """Colours of ``x`` in [0, 1] on a piecewise-linear ramp (n, 3) uint8."""
+    x = np.clip(np.nan_to_num(np.asarray(x, dtype=float), nan=0.0), 0.0, 1.0)
+    pos = x * (len(ramp) - 1)
+    i = np.minimum(pos.astype(int), len(ramp) - 2)
+    f = (pos - i)[..., None]
+    return np.asarray((1 - f) * ramp[i] + f * ramp[i + 1], dtype=np.uint8)
+
+
+@dataclass(frozen=True)
+class _SiteMap:
+    """E -> scene: ``x_L = o + R x_E`` (rigid, from the frames at ``t_ref_ns``)."""
+
+    o: FloatArray
+    R: FloatArray
+    t_ref_ns: int
+
+    def apply(self, p_E: FloatArray) -> FloatArray:
+        return np.asarray(self.o + np.asarray(p_E, dtype=float) @ self.R.T, dtype=np.float64)
+
+    def inverse(self, p_L: FloatArray) -> FloatArray:
+        return np.asarray((np.asarray(p_L, dtype=float) - self.o) @ self.R, dtype=np.float64)
+
+    @property
+    def quaternion_xyzw(self) -> FloatArray:
+        q = _quat_from_matrix(self.R)
+        return np.asarray(q[[1, 2, 3, 0]], dtype=np.float64)
+
+
+def _site_map(d: BagData, frame: _Frame, t_ref_ns: int) -> _SiteMap:
+    """The rigid map E -> scene at ``t_ref_ns``: both are planet-fixed, so E -> N -> scene at one
+    instant is a constant rotation and offset (up to the small difference between the planet
+    rate the scene fits and the site frame's, see the module docstring)."""
+    sf = d.site_frame
+    assert sf is not None
+    pts = np.vstack([np.zeros(3), np.eye(3)])
+    r_N = np.stack([sf.position_N(t_ref_ns * 1e-9, p) for p in pts])
+    L = frame.position(np.full(4, t_ref_ns), r_N)
+    R = (L[1:] - L[0]).T
+    u, _, vt = np.linalg.svd(R)  # re-orthonormalise (rounding of the 1 m lever)
+    return _SiteMap(L[0], u @ vt, int(t_ref_ns))
+
+
+def _terrain_mesh(dem: Any, half: float, posting: float
+                  ) -> tuple[FloatArray, Any, Any, float]:
+    """Height-field mesh of the DEM nodes within ``half`` of the E origin (every k-th node,
+    ``k = posting / dem posting``), with a skirt down from its edge; vertex colours by height
+    times a baked hillshade. Returns (vertices, triangles, colours, half size used)."""
+    p = dem.posting_m
+    k = max(1, round(posting / p))
+    x_lo, x_hi, y_lo, y_hi = dem.extent
+    half = min(half, -x_lo, x_hi, -y_lo, y_hi)
+    ny, nx = dem.shape
+    j0 = max(0, math.ceil((-half - dem.x0) / p - 1e-9))
+    j1 = min(nx - 1, math.floor((half - dem.x0) / p + 1e-9))
+    i0 = max(0, math.ceil((-half - dem.y0) / p - 1e-9))
+    i1 = min(ny - 1, math.floor((half - dem.y0) / p + 1e-9))
+    js, is_ = np.arange(j0, j1 + 1, k), np.arange(i0, i1 + 1, k)
+    H = dem.heights[np.ix_(is_, js)]
+    X, Y = np.meshgrid(dem.x0 + js * p, dem.y0 + is_ * p)
+    m, n = H.shape
+    verts = np.stack([X.ravel(), Y.ravel(), H.ravel()], axis=1)
+    idx = np.arange(m * n).reshape(m, n)
+    a, b, c, e = idx[:-1, :-1], idx[:-1, 1:], idx[1:, :-1], idx[1:, 1:]
+    tris = np.concatenate([np.stack([a, b, e], -1).reshape(-1, 3),
+                           np.stack([a, e, c], -1).reshape(-1, 3)])
+    # colours: height ramp x hillshade (light from the north-west, 45 deg up)
+    step = k * p
+    gy, gx = np.gradient(H, step)
+    nrm = np.stack([-gx, -gy, np.ones_like(H)], -1)
+    nrm /= np.linalg.norm(nrm, axis=-1, keepdims=True)
+    light = np.array([-1.0, 1.0, math.sqrt(2.0)]) / 2.0
+    shade = 0.45 + 0.55 * np.clip(nrm @ light, 0.0, 1.0)
+    lo, hi = np.percentile(H, [1, 99])
+    rgb = _ramp((H - lo) / max(hi - lo, 1e-6), _RAMP_TERRAIN) * shade[..., None]
+    cols = np.clip(rgb, 0, 255).astype(np.uint8).reshape(-1, 3)
+    # skirt: the boundary ring, copied down to below the lowest height and the ground plate
+    ring = np.r_[idx[0, :], idx[1:, -1], idx[-1, -2::-1], idx[-2:0:-1, 0]]
+    z_bot = min(float(H.min()), 0.0) - 3.0
+    low = verts[ring].copy()
+    low[:, 2] = z_bot
+    base = len(verts)
+    r0 = np.arange(len(ring))
+    r1 = np.roll(r0, -1)
+    skirt = np.concatenate([np.stack([ring[r0], ring[r1], base + r1], -1),
+                            np.stack([ring[r0], base + r1, base + r0], -1)])
+    verts = np.vstack([verts, low])
+    tris = np.vstack([tris, skirt])
+    cols = np.vstack([cols, np.tile(np.array([[90, 70, 50]], np.uint8), (len(ring), 1))])
+    return (verts.astype(np.float32), tris.astype(np.uint32), cols,
+            float(max(abs(X).max(), abs(Y).max())))
+
+
+def _ground_with_hole(ext: float, hole: float) -> tuple[FloatArray, FloatArray]:
+    """Centres and half sizes (in E, top at z = 0, 2 m thick) of four boxes covering
+    ``[-ext, ext]^2`` around the square hole ``[-hole, hole]^2``."""
+    w = 0.5 * (ext - hole)
+    mid = 0.5 * (ext + hole)
+    centres = np.array([[0.0, -mid, -1.0], [0.0, mid, -1.0], [-mid, 0.0, -1.0],
+                        [mid, 0.0, -1.0]])
+    halves = np.array([[ext, w, 1.0], [ext, w, 1.0], [w, hole, 1.0], [w, hole, 1.0]])
+    return centres, halves
+
+
+def _log_site(rr: Any, rec: Any, d: BagData, frame: _Frame, res: RerunExportResult,
+              cols: Any, at: Any, series: Any, t0: int, ground_z: float) -> bool:
+    """The landing-site entities (``world/site/...``, module docstring). Returns True when it
+    logged ``world/ground`` (the reference ground at the site)."""
+    sf = d.site_frame
+    assert sf is not None
+    ents = res.entities
+    v = descent_track(d)
+    body = d.lander_body()
+    o = d.odom.get(body)
+    td = d.event("touchdown")
+    if td is not None:
+        t_ref = td.t_ns
+    elif o is not None and len(o.t_ns):
+        t_ref = int(o.t_ns[-1])
+    else:
+        t_ref = int(d.end_ns or 0)
+    sm = _site_map(d, frame, t_ref)
+    res.site_origin = tuple(float(x) for x in sm.o)  # type: ignore[assignment]
+    if v is not None and len(v.t):
+        direct = frame.position(v.t, o.r_BN_N[o.t_ns >= v.t0_ns]) if o is not None else None
+        if direct is not None and len(direct) == len(v.r_E):
+            res.site_map_error_m = float(np.linalg.norm(sm.apply(v.r_E) - direct, axis=1).max())
+    rec.log("world/site", rr.Transform3D(translation=sm.o,
+                                         quaternion=rr.Quaternion(xyzw=sm.quaternion_xyzw)),
+            static=True, strict=True)
+    ents.append("world/site")
+    dem = d.terrain_dem()
+
+    def ground_h(x: Any, y: Any) -> Any:
+        if dem is None:
+            return np.zeros_like(np.asarray(x, dtype=float))
+        h = dem.height(x, y)
+        return np.where(np.isfinite(h), h, 0.0)
+
+    # terrain mesh
+    hole = 0.0
+    if dem is not None:
+        verts, tris, vcols, hole = _terrain_mesh(dem, _TERRAIN_HALF_M, _TERRAIN_POSTING_M)
+        rec.log("world/site/terrain", rr.Mesh3D(vertex_positions=verts, triangle_indices=tris,
+                                                vertex_colors=vcols),
+                static=True, strict=True)
+        ents.append("world/site/terrain")
+        res.terrain_vertices = len(verts)
+    # ground: the reference ground (E z = 0) tangent at the site, around the terrain patch
+    logged_ground = False
+    if d.odom:
+        ext = 2000.0
+        for ob in d.odom.values():
+            m = ob.t_ns >= t0
+            if m.any():
+                pE = sm.inverse(frame.position(ob.t_ns[m], ob.r_BN_N[m]))
+                ext = max(ext, float(np.abs(pE[:, :2]).max()) + 2000.0)
+        ext = min(ext, 200_000.0)
+        if hole > 0:
+            c_E, halves = _ground_with_hole(ext, hole)
+        else:
+            c_E, halves = np.array([[0.0, 0.0, -1.0]]), np.array([[ext, ext, 1.0]])
+        q = sm.quaternion_xyzw
+        rec.log("world/ground", rr.Boxes3D(half_sizes=halves, centers=sm.apply(c_E),
+                                           quaternions=[rr.Quaternion(xyzw=q)] * len(c_E),
+                                           colors=[(176, 120, 80)], fill_mode="solid"),
+                static=True, strict=True)
+        logged_ground = True
+        res.ground_drop_m = float(ground_z - sm.o[2]) if math.isfinite(ground_z) else math.nan
+    # nominal target
+    rec.log("world/site/target",
+            rr.Points3D([[0.0, 0.0, float(ground_h(0.0, 0.0)) + 0.3]], radii=[0.8],
+                        colors=[(230, 30, 200)], labels=["nominal target"]),
+            static=True, strict=True)
+    ents.append("world/site/target")
+    # lidar frames
+    pos, lens, stamps = [], [], []
+    for c in d.lidar:
+        p = lidar_points_E(d, c) if len(c.points_S) else np.zeros((0, 3))
+        if p is None:
+            continue
+        pos.append(p.astype(np.float32))
+        lens.append(len(p))
+        stamps.append(c.t_ns)
+    if stamps and sum(lens):
+        P = np.concatenate(pos)
+        zl, zh = (np.percentile(P[:, 2], [1, 99]) if len(P) else (0.0, 1.0))
+        colours = _ramp((P[:, 2] - zl) / max(float(zh - zl), 1e-6), _RAMP_POINTS)
+        cols("world/site/lidar", np.asarray(stamps),
+             rr.Points3D.columns(positions=P, colors=colours).partition(lens))
+        rec.log("world/site/lidar",
+                rr.Points3D.from_fields(radii=[rr.components.Radius.ui_points(1.5)]),
+                static=True, strict=True)
+        res.lidar_points = int(sum(lens))
+    # safety maps: coloured points at the known cells' centres, on the terrain
+    if d.safety_maps:
+        pos, lens, cl = [], [], []
+        for smap in d.safety_maps:
+            jj, ii = np.nonzero(smap.cost >= 0)
+            x = smap.x_min_m + (ii + 0.5) * smap.cell_m
+            y = smap.y_min_m + (jj + 0.5) * smap.cell_m
+            cost = smap.cost[jj, ii].astype(float)
+            z = ground_h(x, y) + 0.1
+            pos.append(np.stack([x, y, z], 1).astype(np.float32))
+            lens.append(len(x))
+            g = np.clip(cost / 99.0, 0.0, 1.0)
+            rgb = np.stack([20 + 180 * g, 120 + 110 * g, 20 + 40 * g], 1)
+            rgb[cost >= 100] = (220, 30, 30)
+            cl.append(rgb.astype(np.uint8))
+        cols("world/site/safety_map", np.array([m.t_ns for m in d.safety_maps]),
+             rr.Points3D.columns(positions=np.concatenate(pos),
+                                 colors=np.concatenate(cl)).partition(lens))
+        rec.log("world/site/safety_map",
+                rr.Points3D.from_fields(radii=[0.5 * d.safety_maps[-1].cell_m]),
+                static=True, strict=True)
+    # the selected site: a marker and a 30 m pole at each change
+    if v is not None:
+        for n, (t_s, site) in enumerate(v.selections, start=1):
+            at(t_s)
+            rec.log("world/site/selected_site",
+                    rr.Points3D([site], radii=[1.0], colors=[_SITE_COLOUR],
+                                labels=[f"site {n}"]), strict=True)
+            rec.log("world/site/selected_site/pole",
+                    rr.LineStrips3D([[site, site + np.array([0.0, 0.0, 30.0])]],
+                                    colors=[_SITE_COLOUR],
+                                    radii=rr.components.Radius.ui_points(2.0)), strict=True)
+        if v.selections:
+            ents += ["world/site/selected_site", "world/site/selected_site/pole"]
+        # descent path, one strip per phase
+        phase = np.zeros(len(v.t))
+        if d.descent is not None and (ph := d.descent.get("phase")) is not None and len(ph):
+            k = np.clip(np.searchsorted(d.descent.t_ns, v.t, side="right") - 1, 0, len(ph) - 1)
+            phase = np.nan_to_num(ph[k], nan=0.0)
+        strips, scol, slab = [], [], []
+        start = 0
+        for i in range(1, len(v.t) + 1):
+            if i == len(v.t) or phase[i] != phase[start]:
+                seg = v.r_E[start : min(i + 1, len(v.t))]
+                if len(seg) >= 2:
+                    code = int(phase[start])
+                    strips.append(seg)
+                    scol.append(_PHASE_RGB.get(code, (200, 200, 200)))
+                    slab.append(_PHASE_NAMES.get(code, str(code)))
+                start = i
+        if strips:
+            rec.log("world/site/descent_path",
+                    rr.LineStrips3D(strips, colors=scol, labels=slab,
+                                    radii=rr.components.Radius.ui_points(2.0)),
+                    static=True, strict=True)
+            ents.append("world/site/descent_path")
+        if v.touchdown_E is not None and v.t_td_ns is not None:
+            tx, ty = float(v.touchdown_E[0]), float(v.touchdown_E[1])
+            at(v.t_td_ns)
+            rec.log("world/site/touchdown",
+                    rr.Points3D([[tx, ty, float(ground_h(tx, ty)) + 0.2]], radii=[0.6],
+                                colors=[(255, 215, 0)], labels=["touchdown"]), strict=True)
+            ents.append("world/site/touchdown")
+        # time series
+        site = v.site_at(v.t)
+        series("plots/descent_height/above_site", v.t, v.r_E[:, 2] - site[:, 2],
+               "height above the current site [m]", (31, 119, 180))
+        if dem is not None:
+            h = dem.height(v.r_E[:, 0], v.r_E[:, 1])
+            ok = np.isfinite(h)
+            series("plots/descent_height/above_dem", v.t[ok], (v.r_E[:, 2] - h)[ok],
+                   "height above the DEM [m]", (255, 127, 14))
+        series("plots/descent_speed/vertical", v.t, v.v_E[:, 2], "vertical speed, up + [m/s]",
+               (31, 119, 180))
+        series("plots/descent_speed/horizontal", v.t, np.hypot(v.v_E[:, 0], v.v_E[:, 1]),
+               "horizontal speed [m/s]", (214, 39, 40))
+    if d.descent is not None and len(d.descent.t_ns):
+        m = d.descent.t_ns >= (v.t0_ns if v is not None else 0)
+        for key, name, rgb_ in (("throttle", "throttle [-]", (44, 160, 44)),
+                             ("phase", "phase (0 coast .. 4 touchdown)", (148, 103, 189))):
+            yy = d.descent.get(key)
+            if yy is not None:
+                series(f"plots/descent/{key}", d.descent.t_ns[m], yy[m], name, rgb_)
+    return logged_ground
 
 
 def _shape_archetype(rr: Any, shape: BodyShape, label: str) -> Any:
@@ -621,6 +968,11 @@ def _blueprint(rrb: Any, d: BagData, track: str) -> Any:
                  rrb.TimeSeriesView(name="Altitude AGL [m]", origin="plots/altitude_agl")]
     if d.guidance is not None or d.rcs is not None:
         tabs.append(rrb.TimeSeriesView(name="Bank angle [deg]", origin="plots/bank"))
+    if descent_track(d) is not None:
+        tabs += [rrb.TimeSeriesView(name="Descent height [m]", origin="plots/descent_height"),
+                 rrb.TimeSeriesView(name="Descent speed [m/s]", origin="plots/descent_speed")]
+    if d.descent is not None:
+        tabs.append(rrb.TimeSeriesView(name="Throttle, phase", origin="plots/descent"))
     if tabs:
         panels.append(rrb.Tabs(*tabs))
     left_c = rrb.Vertical(*left, row_shares=[3, 1][: len(left)])
@@ -653,9 +1005,15 @@ def rerun_main(argv: Sequence[str] | None = None) -> int:
 def format_result(res: RerunExportResult) -> str:
     """Human-readable lines about a finished export (printed by the CLIs)."""
     ends = ", ".join(f"{k}: {a}-{b}" for k, (a, b) in res.line_ends.items())
+    site = ""
+    if res.site_origin is not None:
+        x, y, z = res.site_origin
+        site = (f"  landing site: E origin at ({x:.1f}, {y:.1f}, {z:.1f}) m in the scene, "
+                f"terrain mesh {res.terrain_vertices} vertices, {res.lidar_points} lidar points; "
+                f"lander from E vs from N within {res.site_map_error_m:.3f} m\n")
     return (f"wrote {res.path} (recording id {res.recording_id}, {len(res.entities)} entities, "
             f"{res.frames} frames; {res.frame} frame at {res.origin_body}, "
-            f"t = {res.origin_t_ns * 1e-9:.3f} s)\n  line ends: {ends or '-'}\n"
+            f"t = {res.origin_t_ns * 1e-9:.3f} s)\n  line ends: {ends or '-'}\n{site}"
             f"  open with: rerun {res.path}")
 
 

@@ -2,7 +2,8 @@
 
 A fake two-body, one-line run (a vehicle and a chute 20 m behind it on a riser, with events and
 the two flight-software topics) is written with msgs_config.bag.BagWriter and the encode_*
-functions; no simulation runs here.
+functions; no simulation runs here. The landing tools get a fake powered descent over a small
+synthetic DEM with the HDA topics and custom_data terrain (write_hda_bag).
 """
 
 from __future__ import annotations
@@ -52,6 +53,7 @@ T_STRETCH, T_FULL = 1.0, 2.3
 
 VERIF = {"vehicle": "capsule", "chute": "chute", "line": "single_riser",
          "stretch": "line_stretch", "full": "full_inflation", "mortar": "mortar_fire"}
+LANDING = {"terrain", "descent", "lidar"}  # landing figures: bags with the HDA data only
 MSL = {"vehicle": "backshell", "chute": "supersonic_chute", "line": "supersonic_single_riser",
        "stretch": "line_stretch_supersonic", "full": "full_inflation_supersonic",
        "mortar": "mortar_fire_supersonic"}
@@ -188,7 +190,7 @@ def _expect(report_dir: Path, made: set[str], skipped: set[str]) -> None:
 def test_report_verification_bag(verif_bag: Path, tmp_path: Path) -> None:
     res = make_report(verif_bag, tmp_path / "rep")
     made = {"fig06", "fig07", "fig08", "mach_q", "bank", "fig04", "fig05"}
-    skipped = {"fig09", "fig10", "fig11", "fig12", "fig13"}
+    skipped = {"fig09", "fig10", "fig11", "fig12", "fig13", *LANDING}
     assert {f.key for f in res.figures} == made
     assert {k for k, _, _ in res.skipped} == skipped
     _expect(tmp_path / "rep", made, skipped)
@@ -208,7 +210,7 @@ def test_report_verification_bag(verif_bag: Path, tmp_path: Path) -> None:
 def test_report_msl_names_with_summary(msl_bag: Path, tmp_path: Path) -> None:
     res = make_report(msl_bag, tmp_path / "rep")
     made = {"fig06", "fig07", "fig08", "fig09", "fig10", "fig12", "mach_q", "bank"}
-    _expect(tmp_path / "rep", made, {"fig04", "fig05", "fig11", "fig13"})
+    _expect(tmp_path / "rep", made, {"fig04", "fig05", "fig11", "fig13", *LANDING})
     assert res.bands is not None and res.summary_path == msl_bag.parent / "summary.json"
     md = res.report_md.read_text()
     assert "## Paper bands (summary.json)" in md
@@ -393,6 +395,283 @@ def test_rerun_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Non
     assert str(bag) in str(exc.value)
 
 
+# ------------------------------------------------------------------ landing site (HDA bag)
+
+HDA_R_EP = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])  # site at lat 0, lon 0
+HDA_DT_NS = 100_000_000  # odometry and descent at 10 Hz
+HDA_T0, HDA_T1, HDA_END = 1.0, 20.0, 21.0  # chute cut-off, on the ground, last sample [s]
+HDA_START = np.array([-60.0, -20.0, 300.0])
+HDA_SITES = [np.array([4.0, -2.0]), np.array([2.0, -3.0])]  # selected, then moved
+HDA_MAPS_S = (6.15, 12.15)  # safety maps, with lidar frames (the site is published with them)
+HDA_TOUCHDOWN_S = 20.05  # between two odometry samples
+
+
+def _hda_frame() -> Any:
+    from msgs_config.site_frame import SiteFrame
+
+    return SiteFrame(np.array([R_MARS, 0.0, 0.0]), HDA_R_EP, OMEGA)
+
+
+def _hda_path(t: float, dem: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Lander body origin in E and its velocity: a cubic from HDA_START to 1 m above the
+    ground at the last site, over [HDA_T0, HDA_T1], then at rest."""
+    T = HDA_T1 - HDA_T0
+    s = min(max((t - HDA_T0) / T, 0.0), 1.0)
+    ds = (6 * s - 6 * s * s) / T if 0.0 < s < 1.0 else 0.0
+    end = np.array([*HDA_SITES[1], float(dem.height(*HDA_SITES[1])) + 1.0])
+    f, df = 3 * s * s - 2 * s**3, ds
+    return HDA_START + (end - HDA_START) * f, (end - HDA_START) * df
+
+
+# body x down (lidar boresight, default mount), y east, z = x cross y = south
+HDA_R_EB = np.column_stack([[0.0, 0.0, -1.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+
+
+def _quat_from_dcm(R: np.ndarray) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+
+    x, y, z, w = Rotation.from_matrix(R).as_quat()
+    return np.array([w, x, y, z])
+
+
+def write_hda_bag(path: Path, *, summary: bool = False) -> dict[str, Any]:
+    """A 20 s powered descent over a small synthetic DEM with the HDA topics; returns what the
+    tests compare with (the ground points the lidar frames carry, in E)."""
+    from msgs_config.conversions import (
+        encode_point_cloud,
+        encode_point_stamped,
+        encode_safety_map,
+    )
+    from msgs_config.topics import (
+        DESCENT_FIELDS,
+        descent_topic,
+        lidar_points_topic,
+        safety_map_topic,
+        selected_site_topic,
+    )
+    from sensors_hda.terrain import synthetic_dem
+
+    spec = {"site": {"latitude_deg": 0.0, "longitude_deg": 0.0},
+            "synthetic": {"seed": 3, "size_m": 200.0, "posting_m": 1.0}, "file": None}
+    dem = synthetic_dem(**spec["synthetic"])  # type: ignore[arg-type]
+    sf = _hda_frame()
+    terrain = json.dumps({"spec": spec, "base_dir": str(path.parent),
+                          "site_frame": sf.as_dict()})
+    topics = [*all_topics(["lander"], []), descent_topic(), lidar_points_topic(),
+              safety_map_topic(), selected_site_topic()]
+    truth: dict[str, Any] = {"clouds_E": {}, "dem": dem}
+    gx, gy = np.meshgrid(np.linspace(-8, 8, 9), np.linspace(-6, 6, 7))
+    with BagWriter(path, topics, custom_data={"scenario": "fake_hda",
+                                              "terrain": terrain}) as bag:
+        site = np.zeros(3)
+        n_steps = round(HDA_END * 1e9 / HDA_DT_NS)
+        for k in range(n_steps + 1):
+            t_ns = k * HDA_DT_NS
+            t = t_ns * 1e-9
+            r_E, v_E = _hda_path(t, dem)
+            R_EN = sf.R_EN(t)
+            r_N = sf.position_N(t, r_E)
+            v_N = R_EN.T @ v_E + np.cross([0.0, 0.0, OMEGA], r_N)
+            R_NB = R_EN.T @ HDA_R_EB
+            w_B = R_NB.T @ np.array([0.0, 0.0, OMEGA])  # fixed in E: the planet's rate
+            bag.write("/clock", t_ns, encode_clock(t_ns))
+            bag.write("/edl/body/lander/odom", t_ns,
+                      encode_odometry(t_ns, "lander", r_N, v_N, _quat_from_dcm(R_NB), w_B))
+            rr_ = float(np.linalg.norm(r_N))
+            lon = math.atan2(r_N[1], r_N[0]) - OMEGA * t
+            fl = {"mach": 0.1, "dynamic_pressure_Pa": 1.0, "airspeed_mps": 40.0,
+                  "alpha_rad": 0.0, "beta_rad": 0.0, "alpha_total_rad": 0.0,
+                  "altitude_ellipsoid_m": rr_ - R_MARS + 2500.0, "altitude_agl_m": rr_ - R_MARS,
+                  "latitude_rad": math.asin(r_N[2] / rr_), "longitude_rad": lon}
+            bag.write("/edl/body/lander/flight", t_ns,
+                      encode_flight(t_ns, "lander", [fl[f] for f in FLIGHT_FIELDS]))
+            phase = (0 if t < 2.0 else 1 if t < 4.0 else 2 if t < 16.0 else 3
+                     if t < HDA_TOUCHDOWN_S else 4)
+            powered = 0 < phase < 4
+            desc = dict.fromkeys(DESCENT_FIELDS, 0.0)
+            desc.update(throttle=0.6 if powered else 0.0, phase=float(phase),
+                        mass_flow_kgps=10.0 if powered else 0.0, site_x_m=site[0],
+                        site_y_m=site[1], site_z_m=site[2], t_go_s=HDA_T1 - t)
+            bag.write("/edl/gnc/descent", t_ns, encode_named(
+                t_ns, "guidance", DESCENT_FIELDS, [desc[f] for f in DESCENT_FIELDS]))
+            # a lidar frame every 0.2 s from t = 0.1 s: between two odometry samples
+            if k % 2 == 1 and t < HDA_TOUCHDOWN_S:
+                t_l = t_ns + HDA_DT_NS // 2
+                rl, _ = _hda_path(t_l * 1e-9, dem)
+                xs, ys = rl[0] + gx.ravel(), rl[1] + gy.ravel()
+                p_E = np.stack([xs, ys, dem.height(xs, ys)], axis=1)
+                p_S = (p_E - rl) @ HDA_R_EB  # default mount: R_BS columns y_B, z_B, x_B
+                p_S = p_S[:, [1, 2, 0]]
+                bag.write("/edl/hda/lidar/points", t_l, encode_point_cloud(t_l, "lidar", p_S))
+                for n, ts in enumerate(HDA_MAPS_S):
+                    if t_l == round(ts * 1e9):
+                        site = np.array([*HDA_SITES[n], float(dem.height(*HDA_SITES[n]))])
+                        cost = np.full((40, 40), -1, dtype=np.int8)
+                        cost[10:30, 5:35] = 20
+                        cost[15:18, 20:23] = 100
+                        bag.write("/edl/hda/safety_map", t_l, encode_safety_map(
+                            t_l, "site_enu", -20.0, -20.0, 1.0, cost))
+                bag.write("/edl/hda/site", t_l, encode_point_stamped(t_l, "site_enu", site))
+                truth["clouds_E"][t_l] = p_E
+            evs = {round(HDA_T0 * 10): "chute_cutoff", 20: "powered_descent_start"}
+            if k in evs:
+                bag.write("/edl/events", t_ns, encode_events(t_ns, [{
+                    "name": evs[k], "time_s": t, "message": "command",
+                    "values": {"altitude_agl_m": float(r_E[2])}}]))
+        t_td = round(HDA_TOUCHDOWN_S * 1e9)
+        bag.write("/edl/events", t_td, encode_events(t_td, [{
+            "name": "touchdown", "time_s": HDA_TOUCHDOWN_S, "message": "terrain_contact",
+            "values": {"body": "lander"}}]))
+    if summary:
+        (path.parent / "summary.json").write_text(json.dumps({
+            "touchdown": {"time_s": HDA_TOUCHDOWN_S, "position_E_m": [2.0, -3.0, 1.0],
+                          "velocity_mps": 0.75, "horizontal_velocity_mps": 0.01,
+                          "tilt_deg": 0.5, "slope_deg": 1.5, "max_rock_height_m": 0.05,
+                          "distance_to_target_m": 3.61, "distance_to_selected_site_m": 0.02,
+                          "safe": True, "reasons": []},
+            "hda": {"enabled": True, "sites_selected": 2, "final_divert_m": 3.61,
+                    "first_selection_altitude_agl_m": 250.0, "selections": []},
+            "propellant_used_kg": 123.4}))
+    return truth
+
+
+@pytest.fixture(scope="module")
+def hda_bag(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, Any]]:
+    p = tmp_path_factory.mktemp("hda") / "bag"
+    return p, write_hda_bag(p, summary=True)
+
+
+def test_load_bag_hda_series(hda_bag: tuple[Path, dict[str, Any]]) -> None:
+    from bags.series import descent_track, lidar_points_E, mount_R_BS
+    from sensors_hda import lidar
+
+    bag, truth = hda_bag
+    d = load_bag(bag)
+    assert d.descent is not None and len(d.descent.t_ns) == 211
+    assert d.sites is not None and len(d.sites.t_ns) == len(d.lidar) == 100
+    assert [m.t_ns for m in d.safety_maps] == [round(t * 1e9) for t in HDA_MAPS_S]
+    assert d.safety_maps[0].cost.shape == (40, 40) and d.safety_maps[0].extent == (
+        -20.0, 20.0, -20.0, 20.0)
+    sel = d.sites.selections()
+    assert [t for t, _ in sel] == [round(t * 1e9) for t in HDA_MAPS_S]
+    assert [tuple(s[:2]) for _, s in sel] == [tuple(x) for x in HDA_SITES]
+    assert d.terrain_info is not None and d.terrain_info.spec["synthetic"]["seed"] == 3
+    assert d.terrain_dem() is not None and d.terrain_dem().shape == (201, 201)
+    m = d.lidar_mount()
+    assert m.body == "lander" and m.source.startswith("default mount")
+    for bs, col in (((1, 0, 0), (0, 1, 0)), ((0.2, -0.1, 1.0), (1.0, 0.3, 0.0))):
+        assert np.allclose(mount_R_BS(bs, col), lidar.mount_R_BS(bs, col), atol=1e-15)
+    # every frame is between two odometry samples: the interpolated pose puts the points back
+    # on the ground within the float32 rounding of the message
+    err = max(float(np.abs(lidar_points_E(d, c) - truth["clouds_E"][c.t_ns]).max())
+              for c in d.lidar)
+    assert err < 2e-3
+    thin = load_bag(bag, max_lidar_points=1000)  # 10 points a frame
+    assert all(c.stride == 7 and len(c.points_S) == 9 and c.n_points == 63 for c in thin.lidar)
+    v = descent_track(d)
+    assert v is not None and v.origin == "chute_cutoff" and v.t0_ns == 1_000_000_000
+    assert np.allclose(v.touchdown_E[:2], HDA_SITES[1], atol=1e-6)
+
+
+def test_report_hda_bag(hda_bag: tuple[Path, dict[str, Any]], tmp_path: Path) -> None:
+    bag, _ = hda_bag
+    res = make_report(bag, tmp_path / "rep")
+    keys = {f.key for f in res.figures}
+    assert {"terrain", "descent", "lidar"} <= keys
+    for f in res.figures:
+        if f.key in ("terrain", "descent", "lidar"):
+            assert f.path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    md = res.report_md.read_text()
+    assert "## Touchdown and hazard avoidance" in md
+    assert "| touchdown time [s] | 20.050 | 20.050 |" in md
+    assert "| distance to the selected site [m] | 0.00 | 0.02 |" in md
+    assert "| sites selected (site changes) | 2 | 2 |" in md
+    assert "| landed safely | - | yes |" in md
+    # 10 kg/s on the samples from 2.0 s to 20.0 s, trapezoids: 18 s plus two half steps
+    assert "| propellant used [kg] | 181.0 | 123.4 |" in md
+    assert "| 2 | 12.150 | 113.0 | 2.00, -3.00 | new |" in md  # the second map moved the site
+    lidar_fig = next(f for f in res.figures if f.key == "lidar")
+    assert "100 frames, 100 with returns, 6300 points" in lidar_fig.caption
+    html = res.report_html.read_text()
+    assert html.count('src="data:image/png;base64,') == len(res.figures)
+    assert "Touchdown and hazard avoidance" in html
+
+
+def test_report_hda_without_summary(tmp_path: Path) -> None:
+    bag = tmp_path / "run" / "bag"
+    write_hda_bag(bag)
+    md = make_report(bag, tmp_path / "rep").report_md.read_text()
+    assert "| touchdown time [s] | 20.050 | - |" in md
+    assert "| landed safely | - | - |" in md
+
+
+def test_rrd_hda_entities(hda_bag: tuple[Path, dict[str, Any]], tmp_path: Path) -> None:
+    bag, truth = hda_bag
+    rrd = tmp_path / "hda.rrd"
+    res = export_rrd(bag, rrd)
+    rec = _read_rrd(rrd)
+    for ent in ["/world/site", "/world/site/terrain", "/world/site/lidar",
+                "/world/site/safety_map", "/world/site/selected_site",
+                "/world/site/selected_site/pole", "/world/site/target",
+                "/world/site/descent_path", "/world/site/touchdown", "/world/ground",
+                "/world/bodies/lander", "/plots/descent/throttle", "/plots/descent/phase",
+                "/plots/descent_height/above_site", "/plots/descent_speed/vertical"]:
+        assert ent in rec, ent
+    # lidar: one row per frame at its stamp, the points in E
+    lid = {r["sim_time"]: r["Points3D:positions"] for r in rec["/world/site/lidar"]
+           if r.get("sim_time") is not None}
+    assert set(lid) == set(truth["clouds_E"])
+    t1 = min(lid)
+    assert np.allclose(lid[t1], truth["clouds_E"][t1], atol=2e-3)
+    maps = [r["sim_time"] for r in rec["/world/site/safety_map"] if r.get("sim_time")]
+    assert maps == [round(t * 1e9) for t in HDA_MAPS_S]
+    # the site subtree is placed by one static transform: the lander drawn from N and the
+    # E path mapped through it agree (the planet rate of the scene is fitted to the flight data)
+    tf = rec["/world/site"][0]
+    q = np.array(tf["Transform3D:quaternion"][0])
+    o = np.array(tf["Transform3D:translation"][0])
+    from scipy.spatial.transform import Rotation
+
+    R = Rotation.from_quat(q).as_matrix()
+    lander = {r["sim_time"]: r["Transform3D:translation"][0]
+              for r in rec["/world/bodies/lander"] if r.get("sim_time") is not None}
+    dem = truth["dem"]
+    t_end = max(lander)
+    r_E, _ = _hda_path(t_end * 1e-9, dem)
+    assert np.allclose(o + R @ r_E, lander[t_end], atol=0.05)
+    assert res.site_map_error_m < 0.05
+    # the terrain vertex under the touchdown (a DEM node) is 1 m below the lander, along up
+    verts = np.array(rec["/world/site/terrain"][0]["Mesh3D:vertex_positions"])
+    k = int(np.argmin(np.hypot(verts[:, 0] - HDA_SITES[1][0], verts[:, 1] - HDA_SITES[1][1])))
+    assert verts[k, 2] == pytest.approx(float(dem.height(*verts[k, :2])), abs=1e-4)
+    assert np.allclose(np.subtract(lander[t_end], o + R @ verts[k]), R @ [0.0, 0.0, 1.0],
+                       atol=0.05)
+    # ground: four boxes around the terrain patch, top at the reference ground (E z = 0)
+    g = rec["/world/ground"][0]
+    assert len(g["Boxes3D:centers"]) == 4
+    tops = [R.T @ (np.array(c) - o) for c in g["Boxes3D:centers"]]
+    assert all(t[2] == pytest.approx(-1.0, abs=1e-3) for t in tops)  # float32 in the .rrd
+    assert res.terrain_vertices > 0 and res.lidar_points == 6300
+
+
+def test_old_bag_has_no_landing_figures_or_entities(msl_bag: Path, tmp_path: Path) -> None:
+    d = load_bag(msl_bag)
+    assert d.descent is None and d.sites is None and not d.safety_maps and not d.lidar
+    assert d.terrain_info is None and d.terrain_dem() is None
+    res = make_report(msl_bag, tmp_path / "rep")
+    skipped = {k: miss for k, _, miss in res.skipped}
+    assert {"terrain", "descent", "lidar"} <= set(skipped)
+    assert "/edl/gnc/descent" in skipped["descent"]
+    md = res.report_md.read_text()
+    assert "Touchdown and hazard avoidance" not in md
+    for name in ("hda_terrain_map.png", "descent_profile.png", "lidar_coverage.png"):
+        assert not (tmp_path / "rep" / name).exists()
+    export_rrd(msl_bag, tmp_path / "old.rrd")
+    rec = _read_rrd(tmp_path / "old.rrd")
+    assert not any(e.startswith("/world/site") or e.startswith("/plots/descent") for e in rec)
+    assert "/world/ground" in rec and len(rec["/world/ground"][0]["Boxes3D:centers"]) == 1
+
+
 def test_bags_read_only_through_msgs_config() -> None:
     import ast
 
@@ -402,7 +681,8 @@ def test_bags_read_only_through_msgs_config() -> None:
             names = ([a.name for a in node.names] if isinstance(node, ast.Import)
                      else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
             for n in names:
-                assert not n.startswith(("edl_sim_node.dynamics", "gnc_nodes", "sensors_hda")), (
-                    f"{f.name} imports {n}")
+                # sensors_hda.terrain only: the DEM is rebuilt from the recorded terrain spec
+                assert n == "sensors_hda.terrain" or not n.startswith(
+                    ("edl_sim_node.dynamics", "gnc_nodes", "sensors_hda")), f"{f.name} imports {n}"
                 if n.startswith("edl_sim_node"):
                     assert n == "edl_sim_node.app.paper_targets", f"{f.name} imports {n}"
