@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from edl_sim_node.app.hda_plant import BodySensor
 from edl_sim_node.dynamics.kernel import derivative
 from edl_sim_node.dynamics.layout import (
     BP_MASS,
@@ -240,25 +241,17 @@ def descent_fsw_config(sim: Simulator, spec: FlightSoftwareSpec) -> dict[str, An
     return out
 
 
-class RadarUnit:
+class RadarUnit(BodySensor):
     """The plant side of the radar: true state of its body at a radar frame, power (no returns
     before the enabling event, the heat shield blocks the beams), the sensor model of
     sensors_hda.radar, and its messages. The antenna sits at the body's c.g. (our choice)."""
 
     def __init__(self, sim: Simulator, spec: RadarSpec) -> None:
-        self.sim = sim
-        self.spec = spec
+        super().__init__(sim, spec)
         self.radar = DopplerRadar(RadarConfig(
             off_axis_deg=tuple(spec.off_axis_deg), clock_deg=tuple(spec.clock_deg),
             max_range_m=spec.max_range_m, range_sigma_frac=spec.range_sigma_frac,
             velocity_sigma_mps=spec.velocity_sigma_mps, seed=spec.seed))
-
-    def available(self) -> bool:
-        return self.sim.status.get(self.spec.body) == "free"
-
-    def powered(self) -> bool:
-        ev = self.spec.enable_after_event
-        return ev is None or ev in self.sim.fired
 
     def truth(self) -> list[float]:
         """[r_N (3), v_rel_N (3), q_BN (4), altitude AGL, powered] of the radar's body."""

@@ -73,12 +73,12 @@ def body_pose_E(sim: Simulator, site: SiteFrame, body: str
             site.R_EB(t, R_NB), np.asarray(w, dtype=float))
 
 
-class LidarUnit:
-    """Flash lidar (sensors_hda.lidar) on a body: truth pose, power, frames."""
+class BodySensor:
+    """A sensor on a body (``spec.body``) switched on by an event (``spec.enable_after_event``,
+    None: from the start): it measures while its body flies and once it is powered."""
 
-    def __init__(self, sim: Simulator, spec: LidarSpec, site: SiteFrame, dem: Dem) -> None:
-        self.sim, self.spec, self.site, self.dem = sim, spec, site, dem
-        self.lidar = FlashLidar(lidar_config(spec))
+    def __init__(self, sim: Simulator, spec: Any) -> None:
+        self.sim, self.spec = sim, spec
 
     def available(self) -> bool:
         return self.sim.status.get(self.spec.body) == "free"
@@ -86,6 +86,15 @@ class LidarUnit:
     def powered(self) -> bool:
         ev = self.spec.enable_after_event
         return ev is None or ev in self.sim.fired
+
+
+class LidarUnit(BodySensor):
+    """Flash lidar (sensors_hda.lidar) on a body: truth pose, power, frames."""
+
+    def __init__(self, sim: Simulator, spec: LidarSpec, site: SiteFrame, dem: Dem) -> None:
+        super().__init__(sim, spec)
+        self.site, self.dem = site, dem
+        self.lidar = FlashLidar(lidar_config(spec))
 
     def truth(self) -> list[float]:
         """``msgs_config.topics.LIDAR_TRUTH_FIELDS``: body origin in E, R_EB row-major, power."""
@@ -294,6 +303,6 @@ def lander_mass_props(sim: Simulator, body: str) -> tuple[float, list[float]]:
     return float(b.props.mass_kg), [float(x) for x in np.diag(b.props.inertia_B_kg_m2)]
 
 
-__all__ = ["EngineUnit", "LidarUnit", "TerrainContact", "Touchdown",
+__all__ = ["BodySensor", "EngineUnit", "LidarUnit", "TerrainContact", "Touchdown",
            "body_pose_E", "lander_mass_props", "lidar_config", "lidar_frame_from_truth",
            "load_terrain", "site_frame_from_scenario", "terrain_height_m"]

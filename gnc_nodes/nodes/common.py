@@ -14,11 +14,13 @@ from msgs_config.conversions import decode_named, encode_named
 from msgs_config.ros.common import (
     NodeParameterError,
     declare,
-    make_executor,
     msg_class,
     qos_profile,
+    spin,
 )
 from msgs_config.topics import TopicSpec, nav_topic
+
+__all__ = ["FrameReplies", "load_config", "publisher", "spin", "subscribe_nav"]
 
 
 def load_config(node: Any) -> FswConfig:
@@ -53,16 +55,6 @@ def publisher(node: Any, spec: TopicSpec) -> Callable[[int, list[str], list[floa
         pub.publish(encode_named(t_ns, spec.frame_id, names, values))
 
     return send
-
-
-def spin(node: Any) -> int:
-    import rclpy
-
-    ex = make_executor()
-    ex.add_node(node)
-    while rclpy.ok():
-        ex.spin_once(timeout_sec=0.5)
-    return 0
 
 
 class FrameReplies:

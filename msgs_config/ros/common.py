@@ -121,3 +121,14 @@ def make_executor() -> Any:
     from rclpy.executors import SingleThreadedExecutor
 
     return SingleThreadedExecutor()
+
+
+def spin(node: Any) -> int:
+    """Spin ``node`` on the project's executor until rclpy shuts down (SIGINT); returns 0."""
+    import rclpy
+
+    ex = make_executor()
+    ex.add_node(node)
+    while rclpy.ok():
+        ex.spin_once(timeout_sec=0.5)
+    return 0

@@ -19,10 +19,10 @@ from msgs_config.conversions import decode_named, decode_point_cloud
 from msgs_config.ros.common import (
     NodeParameterError,
     declare,
-    make_executor,
     msg_class,
     qos_profile,
     run,
+    spin,
 )
 from msgs_config.topics import (
     lidar_points_topic,
@@ -108,11 +108,7 @@ def _main() -> int:
     node.create_subscription(msg_class(nt.msgtype), nt.name, on_nav, qos_profile(nt), raw=True)
     node.create_subscription(msg_class(lp.msgtype), lp.name, on_cloud, qos_profile(lp), raw=True)
     node.get_logger().info("hazard detection ready")
-    ex = make_executor()
-    ex.add_node(node)
-    while rclpy.ok():
-        ex.spin_once(timeout_sec=0.5)
-    return 0
+    return spin(node)
 
 
 def main() -> None:

@@ -11,10 +11,10 @@ from msgs_config.conversions import decode_named
 from msgs_config.ros.common import (
     NodeParameterError,
     declare,
-    make_executor,
     msg_class,
     qos_profile,
     run,
+    spin,
 )
 from msgs_config.topics import lidar_points_topic, lidar_truth_topic
 
@@ -65,11 +65,7 @@ def _main() -> int:
     lt = lidar_truth_topic()
     node.create_subscription(msg_class(lt.msgtype), lt.name, on_truth, qos_profile(lt), raw=True)
     node.get_logger().info("lidar ready")
-    ex = make_executor()
-    ex.add_node(node)
-    while rclpy.ok():
-        ex.spin_once(timeout_sec=0.5)
-    return 0
+    return spin(node)
 
 
 def main() -> None:

@@ -14,10 +14,10 @@ from msgs_config.conversions import decode_named
 from msgs_config.ros.common import (
     NodeParameterError,
     declare,
-    make_executor,
     msg_class,
     qos_profile,
     run,
+    spin,
 )
 from msgs_config.topics import radar_topics, radar_truth_topic
 
@@ -71,11 +71,7 @@ def _main() -> int:
     rt = radar_truth_topic()
     node.create_subscription(msg_class(rt.msgtype), rt.name, on_truth, qos_profile(rt), raw=True)
     node.get_logger().info("radar ready")
-    ex = make_executor()
-    ex.add_node(node)
-    while rclpy.ok():
-        ex.spin_once(timeout_sec=0.5)
-    return 0
+    return spin(node)
 
 
 def main() -> None:
