@@ -652,7 +652,8 @@ def _site_handler(data: BagData, topic: str, msgtype: str, count: int, stride: i
             if frame != SITE_FRAME_ID:
                 data.ignored[topic] = f"frame {frame!r}, expected {SITE_FRAME_ID!r}"
                 return
-            acc.put(t_ns, xyz)
+            # NaN: no site selected yet, the descent flies to the nominal site (the E origin)
+            acc.put(t_ns, np.where(np.isfinite(xyz), xyz, 0.0))
 
     def fin() -> None:
         t, x = acc.arrays()

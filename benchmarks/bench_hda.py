@@ -71,7 +71,7 @@ def per_frame_costs() -> None:
           f"{ms * statistics.mean(lidar):.2f} ms, max {ms * max(lidar):.2f} ms")
     print(f"  hazard frame (map update):         mean {ms * statistics.mean(rest):.2f} ms, "
           f"max {ms * max(rest):.2f} ms")
-    print(f"  hazard frame with selection (3):   " + ", ".join(f"{ms * x:.0f}" for x in sel)
+    print("  hazard frame with selection (3):   " + ", ".join(f"{ms * x:.0f}" for x in sel)
           + " ms (safety map 320 x 320 cells + ranking)")
     print(f"  descent flight software frame:     mean {ms * statistics.mean(descent):.3f} ms, "
           f"max {ms * max(descent):.2f} ms ({len(descent)} frames)")

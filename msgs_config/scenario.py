@@ -10,6 +10,7 @@ was expected. The full schema with one example per feature is documented in
 
 from __future__ import annotations
 
+import itertools
 import math
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -827,6 +828,15 @@ def check_references(sc: Scenario, source: str) -> None:
             if sc.landing_gear is None or sc.landing_gear.body != tc.body:
                 errs.append(f"events[{k}] (name: {ev.name}).when.terrain_contact: needs a "
                             f"'landing_gear' section for body {tc.body!r}")
+            if sc.terrain is None:
+                errs.append(f"events[{k}] (name: {ev.name}).when.terrain_contact: needs a "
+                            "'terrain' section (the ground it touches)")
+    if sc.descent_engines is not None:
+        b = next((x for x in sc.bodies if x.name == sc.descent_engines.body), None)
+        if b is not None and sc.descent_engines.propellant_kg >= b.mass_kg:
+            errs.append(f"descent_engines.propellant_kg: value {sc.descent_engines.propellant_kg}"
+                        f": must be less than the mass of body {b.name!r} ({b.mass_kg} kg), "
+                        "which includes it")
     fs = sc.flight_software
     if fs is not None and fs.powered_descent is not None:
         if sc.descent_engines is None:
@@ -840,8 +850,28 @@ def check_references(sc: Scenario, source: str) -> None:
             errs.append("flight_software.powered_descent: needs an event with a "
                         f"'terrain_contact' trigger on {fs.lander_body!r} (the engines stop at "
                         "touchdown)")
-    if fs is not None and fs.hda is not None and sc.sensors.lidar is None:
-        errs.append("flight_software.hda: needs a lidar (sensors.lidar)")
+        for name in ("chute_cutoff", "powered_descent_start"):
+            ev_ = next((e for e in sc.events if e.name == name), None)
+            if ev_ is None or ev_.when.command is None:
+                errs.append(f"flight_software.powered_descent: needs an event {name!r} with a "
+                            "'command' trigger (the sequencer commands it)")
+        if sc.sensors.radar is None:
+            errs.append("flight_software.powered_descent: needs a radar (sensors.radar): the "
+                        "chute cut-off is decided on radar altitude")
+        if (sc.descent_engines is not None and fs.lander_body is not None
+                and sc.descent_engines.body != fs.lander_body):
+            errs.append(f"descent_engines.body: value {sc.descent_engines.body!r}: must be "
+                        f"flight_software.lander_body ({fs.lander_body!r})")
+    if fs is not None and fs.hda is not None:
+        if sc.sensors.lidar is None:
+            errs.append("flight_software.hda: needs a lidar (sensors.lidar)")
+        elif fs.lander_body is not None and sc.sensors.lidar.body != fs.lander_body:
+            errs.append(f"sensors.lidar.body: value {sc.sensors.lidar.body!r}: hazard detection "
+                        f"needs it on flight_software.lander_body ({fs.lander_body!r})")
+        alts = fs.hda.selection_altitudes_m
+        if any(b >= a for a, b in itertools.pairwise(alts)):
+            errs.append(f"flight_software.hda.selection_altitudes_m: value {alts}: must be "
+                        "strictly decreasing (the descent passes them in order)")
     for p_i, ph in enumerate(sc.integration.phase_steps):
         if ph.after_event not in events:
             errs.append(f"integration.phase_steps[{p_i}].after_event: value {ph.after_event!r}: "

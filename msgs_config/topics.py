@@ -280,6 +280,21 @@ def sim_done_topic() -> TopicSpec:
     )
 
 
+def recorder_status_topic() -> TopicSpec:
+    """SIL recorder flow control: ``/edl/sim/recorder`` (latched), name = ['ready']; the stamp is
+    that of the last ``/clock`` message written to the bag (0 and value 1 once every recorded
+    topic has a matched publisher). Not recorded."""
+    return TopicSpec(
+        name="/edl/sim/recorder",
+        msgtype="sensor_msgs/msg/JointState",
+        qos="latched",
+        frame_id="recorder",
+        description="the recorder is matched to every recorded topic's publisher (value 1); "
+        "stamp = the sim time of the last /clock message it wrote (the physics node keeps at "
+        "most a few records ahead of it, so no message is lost to a lagging recorder)",
+    )
+
+
 def run_topics(body_names: Iterable[str], line_names: Iterable[str],
                flight_software: bool, radar_beams: int = 0, lidar: bool = False,
                hda: bool = False, descent: bool = False) -> list[TopicSpec]:

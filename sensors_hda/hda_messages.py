@@ -3,6 +3,8 @@ hazard nodes so both write the same bytes): the lidar cloud, the safety map, the
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from msgs_config.conversions import (
@@ -38,7 +40,8 @@ def safety_map_message(t_ns: int, safety: SafetyMap) -> tuple[str, bytes]:
 
 
 def site_message(t_ns: int, site_E_m: tuple[float, ...] | np.ndarray) -> tuple[str, bytes]:
-    """The site the descent flies to (the nominal site, E origin, before any selection)."""
+    """The site hazard detection selected (NaN before any selection: the descent then flies to
+    the nominal site, the E origin)."""
     spec = selected_site_topic()
     return spec.name, encode_point_stamped(t_ns, spec.frame_id, np.asarray(site_E_m, float))
 
@@ -50,5 +53,5 @@ def hda_frame_messages(t_ns: int, hda: HdaTask, site: tuple[float, ...],
     out = []
     if len(hda.selections) > maps_written and hda.safety is not None:
         out.append(safety_map_message(t_ns, hda.safety))
-    out.append(site_message(t_ns, site if site else (0.0, 0.0, 0.0)))
+    out.append(site_message(t_ns, site if site else (math.nan, math.nan, math.nan)))
     return out

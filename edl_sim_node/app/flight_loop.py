@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from edl_sim_node.app.hda_plant import BodySensor
+from edl_sim_node.app.hda_plant import BodySensor, HdaPlant
 from edl_sim_node.dynamics.kernel import derivative
 from edl_sim_node.dynamics.layout import (
     BP_MASS,
@@ -290,7 +290,7 @@ class FlightSoftware:
         self.radar = RadarUnit(sim, radar) if radar is not None else None
         #: called with (t_ns, measurement, powered) at every radar frame (the recorder)
         self.radar_listeners: list[Any] = []
-        self.hda_plant = HdaPlant.build(sim, self.config_dict)
+        self.hda_plant = HdaPlant.build(sim)
         self.descent = DescentFsw(self.cfg) if "descent" in self.config_dict else None
         self.hda = (HdaTask(HdaConfig.from_dict(self.config_dict["hda"]),
                             SiteFrame.from_dict(self.config_dict["site"]))
@@ -387,57 +387,6 @@ class FlightSoftware:
 
     def rcs_values(self) -> list[float]:
         return self.controller_task.values()
-
-
-class HdaPlant:
-    """Plant units of the descent: terrain contact, lidar, engines (edl_sim_node.app.hda_plant)."""
-
-    def __init__(self, sim: Simulator, contact: Any, lidar: Any, engine: Any, dem: Any,
-                 site: Any) -> None:
-        self.sim, self.contact, self.lidar, self.engine = sim, contact, lidar, engine
-        self.dem, self.site = dem, site
-
-    @classmethod
-    def build(cls, sim: Simulator, cfg: dict[str, Any]) -> HdaPlant | None:
-        from edl_sim_node.app.hda_plant import (
-            EngineUnit,
-            LidarUnit,
-            TerrainContact,
-            load_terrain,
-            site_frame_from_scenario,
-        )
-
-        sc = sim.model.scenario
-        if sc.terrain is None:
-            return None
-        site = site_frame_from_scenario(sc, float(sim.model.ep[EP_OMEGA]))
-        dem = load_terrain(sc.terrain, sc.base_dir)
-        contact = (TerrainContact(sim, sc.landing_gear, site, dem)
-                   if sc.landing_gear is not None else None)
-        lidar = LidarUnit(sim, sc.sensors.lidar, site, dem) if sc.sensors.lidar else None
-        engine = EngineUnit(sim, sc.descent_engines) if sc.descent_engines else None
-        return cls(sim, contact, lidar, engine, dem, site)
-
-    def frame_start(self) -> None:
-        """Keep the contact heights current (may fire the touchdown event)."""
-        if self.contact is not None:
-            self.contact.update()
-
-    def lidar_due(self, k: int, every: int) -> bool:
-        lu = self.lidar
-        return (lu is not None and every > 0 and k % every == 0 and lu.available()
-                and lu.powered())
-
-    def lidar_frame(self) -> np.ndarray:
-        """Points (sensor frame) of a lidar frame taken now from the true pose, rounded to
-        float32 as the PointCloud2 message carries them (so hazard detection sees the same
-        numbers in batch and SIL)."""
-        from edl_sim_node.app.hda_plant import lidar_frame_from_truth
-
-        assert self.lidar is not None
-        f = lidar_frame_from_truth(self.lidar.lidar, self.dem, self.lidar.truth())
-        assert f is not None
-        return np.asarray(f.points_S, dtype=np.float32).astype(np.float64)
 
 
 def nav_body(sim: Simulator, cfg: dict[str, Any]) -> str:

@@ -19,24 +19,22 @@ from typing import Any
 
 import numpy as np
 
-from edl_sim_node.dynamics.layout import STATE_SIZE
+from edl_sim_node.dynamics.layout import EP_OMEGA, STATE_SIZE
 from edl_sim_node.dynamics.quaternion import dcm_from_quat
 from edl_sim_node.dynamics.simulator import EventRecord, Simulator
 from edl_sim_node.environment import mars
 from edl_sim_node.environment.geodesy import enu_to_pcpf_dcm, pcpf_from_geodetic
+from gnc_nodes.powered_descent import G0_MPS2
 from msgs_config.scenario import (
     DescentEnginesSpec,
     LandingGearSpec,
     LidarSpec,
     Scenario,
-    TerrainSpec,
 )
 from msgs_config.site_frame import SiteFrame
-from sensors_hda.lidar import FlashLidar, LidarConfig, LidarFrame
+from sensors_hda.lidar import FlashLidar, LidarFrame
 from sensors_hda.terrain import Dem
 from sensors_hda.terrain_spec import dem_from_spec, lidar_config_from_spec
-
-G0_MPS2 = 9.80665
 
 
 def site_frame_from_scenario(sc: Scenario, omega_radps: float) -> SiteFrame:
@@ -48,11 +46,6 @@ def site_frame_from_scenario(sc: Scenario, omega_radps: float) -> SiteFrame:
                            mars.R_POLE_M)
     R_PE = enu_to_pcpf_dcm(lat, lon)
     return SiteFrame(np.asarray(r, dtype=float), np.asarray(R_PE, dtype=float).T, omega_radps)
-
-
-def load_terrain(spec: TerrainSpec, base_dir: str) -> Dem:
-    """The scenario's DEM (``sensors_hda.terrain_spec.dem_from_spec``)."""
-    return dem_from_spec(spec, base_dir)
 
 
 def terrain_height_m(dem: Dem, x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -94,16 +87,12 @@ class LidarUnit(BodySensor):
     def __init__(self, sim: Simulator, spec: LidarSpec, site: SiteFrame, dem: Dem) -> None:
         super().__init__(sim, spec)
         self.site, self.dem = site, dem
-        self.lidar = FlashLidar(lidar_config(spec))
+        self.lidar = FlashLidar(lidar_config_from_spec(spec))
 
     def truth(self) -> list[float]:
         """``msgs_config.topics.LIDAR_TRUTH_FIELDS``: body origin in E, R_EB row-major, power."""
         r, _, R, _ = body_pose_E(self.sim, self.site, self.spec.body)
         return [*map(float, r), *map(float, R.ravel()), 1.0 if self.powered() else 0.0]
-
-
-def lidar_config(spec: LidarSpec) -> LidarConfig:
-    return lidar_config_from_spec(spec)
 
 
 def lidar_frame_from_truth(lidar: FlashLidar, dem: Dem, truth: list[float]) -> LidarFrame | None:
@@ -118,11 +107,17 @@ class EngineUnit:
     (clamped to [min_throttle, 1] T_max, or off), the commanded torque clamped to the authority,
     both held over the frame (the force in N is fixed over the frame while the body turns by
     at most omega dt ~ 3 mrad); the propellant burnt over the frame, ``|T| dt / (Isp g0)``, is
-    removed from the body at the next command (``Simulator.consume_mass``); no thrust once the
-    propellant is gone."""
+    removed from the body at the next command (``Simulator.consume_mass``), or at the body's
+    touchdown (the ``terrain_contact`` event: the last interval is booked and the engines cut
+    before the lander is retired); no thrust once the propellant is gone. The attitude torque
+    is differential throttling, so there is none without thrust."""
 
     def __init__(self, sim: Simulator, spec: DescentEnginesSpec) -> None:
         self.sim, self.spec = sim, spec
+        self._contact_events = {e.name for e in sim.model.scenario.events
+                                if e.when.terrain_contact is not None
+                                and e.when.terrain_contact.body == spec.body}
+        sim.listeners.append(self._on_event)
         self.i = sim.body_index(spec.body)
         self.thrust_max_N = spec.engine_count * spec.thrust_per_engine_N
         self.axis_B = np.asarray(spec.thrust_axis_B, dtype=float)
@@ -147,12 +142,21 @@ class EngineUnit:
             self.burn_time_s += t - self._t_last
         self._t_last = t
 
+    def _on_event(self, rec: EventRecord) -> None:
+        if rec.name in self._contact_events and self.sim.status[self.spec.body] == "free":
+            self._book()  # listeners run before the event's actions (the retire)
+            self.thrust_N = 0.0
+            self.sim.extF_N[self.i] = 0.0
+            self.sim.extM_B[self.i] = 0.0
+
     def apply(self, thrust_N: float, torque_B_Nm: np.ndarray) -> None:
         """Hold this command from now to the next one."""
         sim = self.sim
         self._book()
         if sim.status[self.spec.body] != "free":
             self.thrust_N = 0.0
+            sim.extF_N[self.i] = 0.0
+            sim.extM_B[self.i] = 0.0
             return
         T = float(thrust_N)
         if T > 0.0:
@@ -166,7 +170,7 @@ class EngineUnit:
         sim.extF_N[self.i] = R_NB @ (self.axis_B * self.thrust_N)
         M = np.clip(np.asarray(torque_B_Nm, dtype=float), -np.asarray(self.spec.max_torque_Nm),
                     np.asarray(self.spec.max_torque_Nm))
-        sim.extM_B[self.i] = M if self.thrust_N > 0.0 or np.any(M) else 0.0
+        sim.extM_B[self.i] = M if self.thrust_N > 0.0 else 0.0
 
     def off(self) -> None:
         self.apply(0.0, np.zeros(3))
@@ -203,9 +207,10 @@ class TerrainContact:
     (``Simulator.set_contact_height``; a step to a higher value fires the event at once).
     """
 
-    def __init__(self, sim: Simulator, spec: LandingGearSpec, site: SiteFrame,
-                 dem: Dem | None) -> None:
+    def __init__(self, sim: Simulator, spec: LandingGearSpec, site: SiteFrame, dem: Dem,
+                 up_B: tuple[float, ...] | np.ndarray = (-1.0, 0.0, 0.0)) -> None:
         self.sim, self.spec, self.site, self.dem = sim, spec, site, dem
+        self.up_B = np.asarray(up_B, dtype=float) / float(np.linalg.norm(up_B))
         n, rho = spec.pad_count, spec.pad_ring_radius_m
         ang = 2.0 * math.pi * np.arange(n) / n
         self.pads_B = np.column_stack([np.full(n, spec.pad_x_m), rho * np.cos(ang),
@@ -217,9 +222,29 @@ class TerrainContact:
         sim.listeners.append(self._on_event)
 
     def _heights(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        if self.dem is None:
-            return np.zeros_like(np.asarray(x, dtype=float))
         return terrain_height_m(self.dem, x, y)
+
+    def _largest_rock_m(self, r: np.ndarray, a: float, gx: float, gy: float) -> float:
+        """Largest height of the DEM *nodes* within the pad ring's disk above the pad plane
+        (nodes, not interpolated samples: a bilinear sample is never above its cell's highest
+        node); the plane itself (0) when no node is inside (off the DEM)."""
+        d, rho = self.dem, self.spec.pad_ring_radius_m
+        ny, nx = d.heights.shape
+        i0 = max(0, math.floor((r[0] - rho - d.x0) / d.posting_m))
+        i1 = min(nx - 1, math.ceil((r[0] + rho - d.x0) / d.posting_m))
+        j0 = max(0, math.floor((r[1] - rho - d.y0) / d.posting_m))
+        j1 = min(ny - 1, math.ceil((r[1] + rho - d.y0) / d.posting_m))
+        if i1 < i0 or j1 < j0:
+            return 0.0
+        xs = d.x0 + d.posting_m * np.arange(i0, i1 + 1)
+        ys = d.y0 + d.posting_m * np.arange(j0, j1 + 1)
+        X, Y = np.meshgrid(xs, ys)
+        inside = (X - r[0]) ** 2 + (Y - r[1]) ** 2 <= rho * rho
+        if not inside.any():
+            return 0.0
+        H = d.heights[j0 : j1 + 1, i0 : i1 + 1]
+        above = H - (a + gx * (X - r[0]) + gy * (Y - r[1]))
+        return max(0.0, float(np.max(above[inside])))
 
     def update(self) -> list[EventRecord]:
         sim = self.sim
@@ -244,11 +269,11 @@ class TerrainContact:
         """Touchdown verdict at the contact instant (docs/hda_descent.md):
 
         * velocity of the c.g. relative to the ground in E: vertical ``-v_z``, horizontal
-          ``|v_xy|``; tilt = angle between the body's up axis ``-x_B`` and the E vertical;
+          ``|v_xy|``; tilt = angle between the body's up axis (the thrust axis of its descent
+          engines, -x_B by default) and the E vertical;
         * slope = atan |g| of the least-squares plane ``z = a + g . d`` through the terrain
-          heights under the pads; largest rock = the largest height of the true DEM above that
-          plane over the disk of radius ``pad_ring_radius_m`` under the lander (at the DEM
-          posting);
+          heights under the pads; largest rock = the largest height of the true DEM's nodes
+          above that plane within the disk of radius ``pad_ring_radius_m`` under the lander;
         * safe when every value is within ``landing_gear.limits``.
         """
         sim, sp = self.sim, self.spec
@@ -258,14 +283,8 @@ class TerrainContact:
         A = np.column_stack([np.ones(len(h)), pads_E[:, 0] - r[0], pads_E[:, 1] - r[1]])
         a, gx, gy = np.linalg.lstsq(A, h, rcond=None)[0]
         slope = math.degrees(math.atan(math.hypot(gx, gy)))
-        rho = sp.pad_ring_radius_m
-        step = self.dem.posting_m if self.dem is not None else 0.5
-        g = np.arange(-rho, rho + 1e-9, step)
-        X, Y = np.meshgrid(g, g)
-        inside = X**2 + Y**2 <= rho * rho
-        xs, ys = r[0] + X[inside], r[1] + Y[inside]
-        rock = float(np.max(self._heights(xs, ys) - (a + gx * (xs - r[0]) + gy * (ys - r[1]))))
-        up_B_E = R @ np.array([-1.0, 0.0, 0.0])
+        rock = self._largest_rock_m(r, float(a), float(gx), float(gy))
+        up_B_E = R @ self.up_B
         tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(up_B_E[2])))))
         vz, vh = float(-v[2]), float(math.hypot(v[0], v[1]))
         lim = sp.limits
@@ -280,7 +299,7 @@ class TerrainContact:
             reasons.append(f"slope {slope:.1f} > {lim.slope_deg} deg")
         if rock > lim.rock_height_m:
             reasons.append(f"rock {rock:.2f} > {lim.rock_height_m} m")
-        on_dem = bool(self.dem is not None and self.dem.contains(r[0], r[1]))
+        on_dem = bool(self.dem.contains(r[0], r[1]))
         return Touchdown(t_s, r.copy(), vz, vh, tilt, slope, rock, on_dem, not reasons, reasons)
 
     def summary(self) -> dict[str, Any] | None:
@@ -296,6 +315,55 @@ class TerrainContact:
                 "on_dem": td.on_dem, "safe": td.safe, "reasons": td.reasons}
 
 
+class HdaPlant:
+    """The plant units of the descent, built from the scenario: terrain contact, lidar, engines
+    (each None when the scenario has no such section)."""
+
+    def __init__(self, sim: Simulator, site: SiteFrame, dem: Dem,
+                 contact: TerrainContact | None, lidar: LidarUnit | None,
+                 engine: EngineUnit | None) -> None:
+        self.sim, self.site, self.dem = sim, site, dem
+        self.contact, self.lidar, self.engine = contact, lidar, engine
+
+    @classmethod
+    def build(cls, sim: Simulator) -> HdaPlant | None:
+        """None without a ``terrain`` section (the schema requires one for a lidar, a powered
+        descent or a terrain contact)."""
+        sc = sim.model.scenario
+        if sc.terrain is None:
+            return None
+        site = site_frame_from_scenario(sc, float(sim.model.ep[EP_OMEGA]))
+        dem = dem_from_spec(sc.terrain, sc.base_dir)
+        eng = sc.descent_engines
+        engine = EngineUnit(sim, eng) if eng is not None else None
+        contact = None
+        if sc.landing_gear is not None:
+            up = (tuple(eng.thrust_axis_B) if eng is not None
+                  and eng.body == sc.landing_gear.body else (-1.0, 0.0, 0.0))
+            contact = TerrainContact(sim, sc.landing_gear, site, dem, up)
+        lidar = LidarUnit(sim, sc.sensors.lidar, site, dem) if sc.sensors.lidar else None
+        return cls(sim, site, dem, contact, lidar, engine)
+
+    def frame_start(self) -> None:
+        """Keep the contact heights current (may fire the touchdown event)."""
+        if self.contact is not None:
+            self.contact.update()
+
+    def lidar_due(self, k: int, every: int) -> bool:
+        lu = self.lidar
+        return (lu is not None and every > 0 and k % every == 0 and lu.available()
+                and lu.powered())
+
+    def lidar_frame(self) -> np.ndarray:
+        """Points (sensor frame) of a lidar frame taken now from the true pose, rounded to
+        float32 as the PointCloud2 message carries them (so hazard detection sees the same
+        numbers in batch and SIL)."""
+        assert self.lidar is not None
+        f = lidar_frame_from_truth(self.lidar.lidar, self.dem, self.lidar.truth())
+        assert f is not None
+        return np.asarray(f.points_S, dtype=np.float32).astype(np.float64)
+
+
 def lander_mass_props(sim: Simulator, body: str) -> tuple[float, list[float]]:
     """The body's own mass and inertia diagonal (without stowed parts): what the descent
     flight software is configured with (the lander after heat-shield jettison)."""
@@ -303,6 +371,6 @@ def lander_mass_props(sim: Simulator, body: str) -> tuple[float, list[float]]:
     return float(b.props.mass_kg), [float(x) for x in np.diag(b.props.inertia_B_kg_m2)]
 
 
-__all__ = ["BodySensor", "EngineUnit", "LidarUnit", "TerrainContact", "Touchdown",
-           "body_pose_E", "lander_mass_props", "lidar_config", "lidar_frame_from_truth",
-           "load_terrain", "site_frame_from_scenario", "terrain_height_m"]
+__all__ = ["BodySensor", "EngineUnit", "HdaPlant", "LidarUnit", "TerrainContact", "Touchdown",
+           "body_pose_E", "lander_mass_props", "lidar_frame_from_truth",
+           "site_frame_from_scenario", "terrain_height_m"]

@@ -13,9 +13,10 @@ writes DIR/summary.json and DIR/events.json (the batch keys) and reports on /edl
 from __future__ import annotations
 
 import json
+import math
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -29,7 +30,12 @@ from msgs_config.ros.common import (
     run,
 )
 
+if TYPE_CHECKING:
+    from edl_sim_node.app.hda_plant import HdaPlant
+
 NODE = "physics"
+#: records the physics node may be ahead of the recorder (flow control)
+RECORD_WINDOW = 20
 ROLES = ("sequencer", "guidance", "controller")
 
 
@@ -44,7 +50,7 @@ class RemoteFlightSoftware:
         self.body = body
         self.miss_at_mortar_fire_m: float | None = None
         self.control: Any = None
-        self.hda_plant: Any = None
+        self.hda_plant: HdaPlant | None = None
         self.hda_enabled: bool | None = None
 
 
@@ -63,12 +69,12 @@ def _main() -> int:
     from edl_sim_node.app.analysis import MissionAnalysis, distance_to_target_m
     from edl_sim_node.app.batch import build_summary, drive
     from edl_sim_node.app.flight_loop import (
-        HdaPlant,
         RadarUnit,
         apply_command,
         nav_body,
         navigate,
     )
+    from edl_sim_node.app.hda_plant import HdaPlant
     from edl_sim_node.app.recording import BagRecorder, record_topics
     from edl_sim_node.dynamics.layout import EP_OMEGA
     from edl_sim_node.dynamics.model import compile_model
@@ -85,6 +91,7 @@ def _main() -> int:
         radar_truth_topic,
         radar_velocity_topic,
         rcs_topic,
+        recorder_status_topic,
         selected_site_topic,
         sequencer_command_topic,
         sim_done_topic,
@@ -130,7 +137,7 @@ def _main() -> int:
 
     recorder = BagRecorder(sim, None, sink=Sink())
     remote = RemoteFlightSoftware(body)
-    plant = HdaPlant.build(sim, cfg)
+    plant = HdaPlant.build(sim)
     remote.hda_plant = plant
     remote.hda_enabled = bool(cfg["hda"]["enabled"]) if "hda" in cfg else None
     analysis = MissionAnalysis(sim, remote)  # type: ignore[arg-type]
@@ -193,6 +200,17 @@ def _main() -> int:
     listen("controller", rcs_topic(), True)
     if has_descent:
         listen("descent", descent_topic(), True)
+    # recorder flow control: the stamp of the last /clock it wrote (-1: not ready)
+    rec_state = {"ready": False, "written_ns": -1}
+    rs = recorder_status_topic()
+
+    def on_recorder(data: bytes) -> None:
+        t_ns, _ = decode_named(data)
+        rec_state["ready"] = True
+        rec_state["written_ns"] = max(int(rec_state["written_ns"]), t_ns)
+
+    node.create_subscription(msg_class(rs.msgtype), rs.name, on_recorder, qos_profile(rs),
+                             raw=True)
     ex = make_executor()
     ex.add_node(node)
 
@@ -207,7 +225,7 @@ def _main() -> int:
                            ("guidance", guidance_topic()), ("controller", rcs_topic())):
             if node.count_publishers(spec.name) < 1:
                 missing.append(role)
-        if pubs["/clock"].get_subscription_count() < 1:
+        if pubs["/clock"].get_subscription_count() < 1 or not rec_state["ready"]:
             missing.append("recorder")
         if radar_unit is not None and rt_pub.get_subscription_count() < 1:
             missing.append("radar")
@@ -258,7 +276,7 @@ def _main() -> int:
         if has_descent:
             need.append("descent")
         requests = []
-        if has_lidar and plant is not None and plant.lidar_due(k, lidar_every):
+        if plant is not None and plant.lidar is not None and plant.lidar_due(k, lidar_every):
             truth = plant.lidar.truth()
             requests.append((lt_pub, encode_named(t_ns, lt_spec.frame_id,
                                                   list(LIDAR_TRUTH_FIELDS), truth)))
@@ -304,7 +322,7 @@ def _main() -> int:
         answers["radar"].pop(t_ns, None)
         answers["lidar"].pop(t_ns, None)
         site = answers["hazard"].pop(t_ns, None)
-        if site is not None and tuple(site) != (0.0, 0.0, 0.0):  # (0, 0, 0): none selected yet
+        if site is not None and all(math.isfinite(x) for x in site):  # NaN: none selected yet
             relay["site"] = tuple(site)
         if has_descent:
             d = answers["descent"].pop(t_ns)
@@ -313,9 +331,27 @@ def _main() -> int:
 
     end = end_time if end_time > 0 else model.scenario.integration.end_time_s
 
+    record_ns: list[int] = []
+
+    def wait_for_recorder(t_ns: int, what: str) -> None:
+        """Spin until the recorder has written the /clock of stamp >= t_ns (timeout names it)."""
+        t0 = time.monotonic()
+        while int(rec_state["written_ns"]) < t_ns:
+            ex.spin_once(timeout_sec=0.01)
+            if time.monotonic() - t0 > timeout:
+                raise LockstepTimeoutError(f"no answer from ['recorder'] ({what}: it has "
+                                           f"written up to t = {rec_state['written_ns'] * 1e-9:.3f}"
+                                           f" s, needed {t_ns * 1e-9:.3f} s) within {timeout:g} s")
+
     def on_record() -> None:
         t0 = time.monotonic()
         outputs = recorder.record()
+        record_ns.append(round(sim.t * 1e9))
+        # flow control: stay at most RECORD_WINDOW records ahead of the bag, so a lagging
+        # recorder (a burst after the flight software's last frame) never overflows the
+        # reader queues and loses messages
+        if len(record_ns) > RECORD_WINDOW:
+            wait_for_recorder(record_ns[-1 - RECORD_WINDOW], "flow control")
         cost["publish_s"] += time.monotonic() - t0
         analysis.sample(outputs)
         ex.spin_once(timeout_sec=0.0)
@@ -342,6 +378,12 @@ def _main() -> int:
     (outp / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     (outp / "events.json").write_text(json.dumps([e.as_dict() for e in sim.event_log],
                                                  indent=2) + "\n")
+    if record_ns:
+        try:  # the whole run is in the bag before the done message
+            wait_for_recorder(record_ns[-1], "end of run")
+        except LockstepTimeoutError as exc:
+            log.error(str(exc))
+            error = error or str(exc)
     done_pub.publish(encode_named(round(sim.t * 1e9), done_spec.frame_id, ["done"],
                                   [0.0 if error is None else 1.0]))
     t_end = time.monotonic()

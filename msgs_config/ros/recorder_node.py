@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import Any
 
+from msgs_config.conversions import encode_named
 from msgs_config.ros.common import (
     NodeParameterError,
     declare,
@@ -21,7 +23,12 @@ from msgs_config.ros.common import (
     raw_stamp_ns,
     run,
 )
-from msgs_config.topics import scenario_record_topics, sim_done_topic
+from msgs_config.topics import (
+    clock_topic,
+    recorder_status_topic,
+    scenario_record_topics,
+    sim_done_topic,
+)
 
 NODE = "recorder"
 
@@ -67,10 +74,23 @@ def _main() -> int:
     writer = BagWriter(Path(bag), topics, custom_data=custom)
     done: list[float] = []
     subs = []
+    st = recorder_status_topic()
+    status = node.create_publisher(msg_class(st.msgtype), st.name, qos_profile(st))
+    clock_name = clock_topic().name
+    last: dict[str, Any] = {"t": time.monotonic()}
     try:
         for spec in topics:
             def cb(data: bytes, name: str = spec.name) -> None:
-                writer.write(name, raw_stamp_ns(data), data)
+                t_ns = raw_stamp_ns(data)
+                # a request the physics node re-sent (late answer) is answered again with the
+                # same bytes: one copy goes to the bag
+                if last.get(name) == (t_ns, data):
+                    return
+                last[name] = (t_ns, data)
+                last["t"] = time.monotonic()
+                writer.write(name, t_ns, data)
+                if name == clock_name:  # flow control: tell the physics how far the bag is
+                    status.publish(encode_named(t_ns, st.frame_id, ["ready"], [1.0]))
 
             subs.append(node.create_subscription(msg_class(spec.msgtype), spec.name, cb,
                                                  qos_profile(spec), raw=True))
@@ -81,9 +101,17 @@ def _main() -> int:
         ex = make_executor()
         ex.add_node(node)
         node.get_logger().info(f"recording {len(topics)} topics to {bag}")
+        ready = False
         while rclpy.ok():
             ex.spin_once(timeout_sec=0.1)
-            if done and time.monotonic() - done[0] > 1.0:  # drain what is still in flight
+            if not ready and all(s.get_publisher_count() > 0 for s in subs[:-1]):
+                # every recorded topic's publisher is matched: nothing published from now on
+                # is lost to discovery (the physics node waits for this before frame 0)
+                ready = True
+                status.publish(encode_named(0, st.frame_id, ["ready"], [1.0]))
+                node.get_logger().info("matched every publisher")
+            # after the physics' done: drain until nothing has arrived for 1 s
+            if done and time.monotonic() - max(done[0], last["t"]) > 1.0:
                 break
     finally:
         writer.close()

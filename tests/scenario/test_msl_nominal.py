@@ -147,7 +147,17 @@ def test_lands_safely_on_the_selected_site(nominal: tuple[RunResult, Path]) -> N
     assert hda["enabled"] and hda["sites_selected"] >= 1
     assert 450.0 < hda["first_selection_altitude_agl_m"] <= 500.0
     assert hda["final_divert_m"] == pytest.approx(td["distance_to_target_m"], abs=1.0)
-    # propellant: more than hovering for the descent's duration would not need, less than
-    # the tank (400 kg); the lander's mass fell by exactly that
+    # propellant: some, less than the tank (400 kg); the lander's mass fell by exactly that,
+    # the last interval before the contact included (booked at the touchdown event)
     assert 50.0 < s["propellant_used_kg"] < 400.0
+    sim = nominal[0].sim
+    lander = sim.model.bodies[sim.body_index("lander")]
+    assert sim.bp[sim.body_index("lander"), 0] == pytest.approx(
+        lander.props.mass_kg - s["propellant_used_kg"], rel=1e-12)
+    eng = s["descent_engines"]
+    ev = {e["name"]: e["time_s"] for e in s["events"]}
+    # the engines light at the frame that reports powered_descent_start (one 25 ms frame after
+    # the command) and burn to the contact
+    assert eng["burn_time_s"] == pytest.approx(
+        ev["touchdown"] - ev["powered_descent_start"] - 0.025, abs=1e-9)
     assert s["clearance"]["lander-subsonic_chute"]["recontact"] is False

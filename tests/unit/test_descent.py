@@ -187,7 +187,8 @@ def test_engine_thrust_mass_flow_and_rocket_equation() -> None:
     assert eng.thrust_N == pytest.approx(2000.0)
     eng.propellant_left_kg = 0.0
     eng.apply(15000.0, np.array([1e9, 0.0, 0.0]))
-    assert eng.thrust_N == 0.0 and not np.any(sim.extF_N[i])
+    # no thrust, and no torque either (differential throttling needs thrust)
+    assert eng.thrust_N == 0.0 and not np.any(sim.extF_N[i]) and not np.any(sim.extM_B[i])
 
 
 # --------------------------------------------------------------------------- terrain contact
@@ -264,10 +265,29 @@ def test_scenario_errors_name_the_missing_section(plane_dem: tuple[Path, float])
             {"name": "touchdown", "when": {"terrain_contact": {"body": "lander"}}}]))
     with pytest.raises(ScenarioError, match=r"sensors\.lidar: a lidar needs a .terrain."):
         make_model(vacuum(bodies=body, sensors={"lidar": {"body": "lander"}}))
-    nominal = load_scenario("msl_nominal").model_dump(mode="python", exclude_none=True)
-    nominal["events"] = [e for e in nominal["events"] if e["name"] != "touchdown"]
-    with pytest.raises(ScenarioError, match="needs an event with a 'terrain_contact' trigger"):
-        scenario_from_dict(nominal, source="x.yaml", base_dir=SCENARIO_DIR)
+    def broken(edit: Any) -> dict[str, Any]:
+        d = load_scenario("msl_nominal").model_dump(mode="python", exclude_none=True)
+        edit(d)
+        return d
+
+    cases = [
+        (lambda d: d.update(events=[e for e in d["events"] if e["name"] != "touchdown"]),
+         "needs an event with a 'terrain_contact' trigger"),
+        (lambda d: d.update(events=[e for e in d["events"]
+                                    if e["name"] != "powered_descent_start"]),
+         "needs an event 'powered_descent_start' with a 'command' trigger"),
+        (lambda d: d["flight_software"]["hda"].update(selection_altitudes_m=[150.0, 300.0]),
+         r"selection_altitudes_m: value \[150.0, 300.0\]: must be strictly decreasing"),
+        (lambda d: d["descent_engines"].update(propellant_kg=3000.0),
+         r"descent_engines.propellant_kg: value 3000.0: must be less than the mass"),
+        (lambda d: d["descent_engines"].update(body="backshell"),
+         r"descent_engines.body: value 'backshell': must be flight_software.lander_body"),
+        (lambda d: d["sensors"].pop("radar"), "needs a radar"),
+    ]
+    for edit, msg in cases:
+        with pytest.raises(ScenarioError, match=msg) as ei:
+            scenario_from_dict(broken(edit), source="x.yaml", base_dir=SCENARIO_DIR)
+        assert str(ei.value).startswith("x.yaml: ")
     with pytest.raises(ScenarioError, match=r"terrain: .*exactly one of 'synthetic' or 'file'"):
         make_model(vacuum(bodies=body, terrain={"site": {"latitude_deg": 0.0,
                                                          "longitude_deg": 0.0}}))
