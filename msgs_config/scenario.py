@@ -832,10 +832,10 @@ def check_references(sc: Scenario, source: str) -> None:
                 errs.append(f"events[{k}] (name: {ev.name}).when.terrain_contact: needs a "
                             "'terrain' section (the ground it touches)")
     if sc.descent_engines is not None:
-        b = next((x for x in sc.bodies if x.name == sc.descent_engines.body), None)
-        if b is not None and sc.descent_engines.propellant_kg >= b.mass_kg:
+        eb = next((x for x in sc.bodies if x.name == sc.descent_engines.body), None)
+        if eb is not None and sc.descent_engines.propellant_kg >= eb.mass_kg:
             errs.append(f"descent_engines.propellant_kg: value {sc.descent_engines.propellant_kg}"
-                        f": must be less than the mass of body {b.name!r} ({b.mass_kg} kg), "
+                        f": must be less than the mass of body {eb.name!r} ({eb.mass_kg} kg), "
                         "which includes it")
     fs = sc.flight_software
     if fs is not None and fs.powered_descent is not None:
