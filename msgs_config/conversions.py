@@ -182,7 +182,11 @@ def _vec(name: str, value: npt.ArrayLike, n: int) -> FloatArray:
 
 
 def _ser(msg: object, msgtype: str) -> bytes:
-    return bytes(TYPESTORE.serialize_cdr(msg, msgtype))
+    """CDR bytes padded with zeros to a multiple of 4, as the DDS middleware pads a serialized
+    payload on the wire (Fast DDS; the encapsulation options stay 0): a batch bag then holds the
+    very bytes a SIL recorder receives. Readers ignore the trailing padding."""
+    data = bytes(TYPESTORE.serialize_cdr(msg, msgtype))
+    return data + b"\x00" * (-len(data) % 4)
 
 
 def _deser(data: bytes | memoryview, msgtype: str) -> Any:

@@ -9,7 +9,9 @@ Each key appears when the scenario has the events / bodies it needs, so any scen
   with geometry, parachute canopies excepted since lines tie them to their body): once the
   pieces have first cleared each other (distance between geometry centres larger than the sum
   of the bounding-sphere radii), the smallest distance and clearance, and ``recontact`` when
-  the clearance went negative again (or never became positive).
+  the clearance went negative again (or never became positive); ``approach_after_separation``
+  when, up to the paper's end of run (``lander_500m_agl``, or the chute cut-off if earlier),
+  the distance grew, shrank by more than 1 m and grew again (Fig. 13).
 * ``angles``: mean signed angle of attack of the vehicle between guidance start and mortar fire;
   for each chute after its inflation (supersonic: from 1 s after full inflation to the backshell
   impact; subsonic: from 20 s after full inflation to the end of the lander segment) the
@@ -158,8 +160,12 @@ class MissionAnalysis:
             out["impacts"] = impacts
         if self.clear:
             cl: dict[str, Any] = {k: dict(v) for k, v in self.clear.items()}
+            # the paper's Fig. 13: the parachute phase, to the end of its run (500 m AGL) and
+            # never past the chute cut-off (a powered-descent divert is not an "approach")
+            t_end = min([ev[n].time_s for n in ("lander_500m_agl", "chute_cutoff") if n in ev],
+                        default=math.inf)
             for k, series in self.dist.items():
-                d = np.array([x[1] for x in series])
+                d = np.array([x[1] for x in series if x[0] <= t_end])
                 cl[k]["approach_after_separation"] = bool(_approaches(d))
             cl["recontact"] = any(v["recontact"] or v["cleared_at_s"] is None
                                   for v in self.clear.values())

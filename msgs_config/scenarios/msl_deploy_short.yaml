@@ -43,32 +43,16 @@ aero_tables:
     parachute_CN: &id001
     - - 0
       - 0.0
-    - - 1
-      - -0.008517
-    - - 2
-      - -0.012773
-    - - 3
-      - -0.01277
-    - - 4
-      - -0.00851
+    - - 2.5
+      - -0.01
     - - 5
       - 0.0
-    - - 6
-      - 0.012752
-    - - 7
-      - 0.029736
-    - - 8
-      - 0.050937
-    - - 9
-      - 0.07634
     - - 10
-      - 0.105925
-    - - 12
-      - 0.126826
+      - 0.01
     - - 15
-      - 0.15788
+      - 0.04
     - - 20
-      - 0.208632
+      - 0.12
     - - 25
       - 0.257797
     - - 30
@@ -392,8 +376,8 @@ lines:
     - -28.003
     - 0.0
     - 0.0
-  stiffness_N_per_m: 20000.0
-  damping_N_s_per_m: 200.0
+  stiffness_N_per_m: 5000.0
+  damping_N_s_per_m: 50.0
   unstretched_length_m: 0.35
   active_at_start: false
 events:
@@ -511,9 +495,9 @@ events:
       - subsonic_triple_riser_3
 - name: subsonic_bag_release
   when:
-    line_tension_N:
-      line: subsonic_bag_bridle
-      above: 30000.0
+    after:
+      event: line_stretch_subsonic
+      delay_s: 1.3
   trigger_body: lander
   actions:
   - deactivate_line: subsonic_bag_bridle

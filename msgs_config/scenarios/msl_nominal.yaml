@@ -1,5 +1,5 @@
-# MSL nominal entry to touchdown-minus-chute (seed paper, "Results"): the embedded default
-# scenario of `edl-sim run`. Vehicle numbers: data/msl_vehicle.yaml and docs/vehicle.md
+# MSL nominal entry to touchdown (seed paper, "Results", flown on past its 500 m AGL end): the
+# embedded default scenario of `edl-sim run`. Vehicle numbers: data/msl_vehicle.yaml and docs/vehicle.md
 # (our choices with their sources); GNC: docs/gnc/. The run starts 60 s before entry interface
 # (radius 3522.2 km) at 5.65 km/s inertial and -15.73 deg inertial flight-path angle; the
 # initial radius 3605015.298 m is the one that reaches 3522.2 km after exactly 60 s of vacuum
@@ -8,11 +8,11 @@
 # `command` events fired by gnc_nodes.sequencer; the physics locates the rest.
 #
 # Subsonic extraction ("the supersonic parachute acts as a drogue"): at subsonic_deploy the
-# subsonic chute pack is freed inside the vehicle and tied to the backshell by a short bag
+# subsonic chute pack is freed inside the vehicle and tied to the backshell by a soft bag
 # bridle; at backshell_separation the lander is released and the backshell, pulled by the DGB,
 # decelerates ~60x harder than the lander, so the bridle drags the pack away from the lander
-# until the subsonic lines are taut (line_stretch_subsonic), when the bag is cut from the
-# backshell and the canopy inflates.
+# until the subsonic lines are taut (line_stretch_subsonic); the bridle holds through the
+# snatch and lets go at full inflation (subsonic_bag_release).
 name: msl_nominal
 description: MSL entry, supersonic DGB and subsonic parachute phases, chute cut-off, powered
   descent with hazard detection and avoidance to touchdown, flown by Apollo-derived entry
@@ -38,12 +38,14 @@ aero_tables:
   backshell_alone: {file: data/msl_backshell_aero.csv}
   lander_alone: {file: data/msl_lander_aero.csv}
   # CN(alpha) = CY(alpha), the same for both chutes (paper). The paper's Fig. 2 is not
-  # tabulated; our table is 0.61 sin(alpha) above 10 deg and crosses zero at 5 deg with a
-  # destabilising slope below (a DGB trims off axis: the ~5 deg oscillation of the paper's
-  # Fig. 12 and the constant angle the subsonic chute settles at in Fig. 11). docs/vehicle.md.
+  # tabulated; our table crosses zero at 5 deg with a weak destabilising slope below (a DGB
+  # trims off axis), is only weakly restoring from 5 to 15 deg (~0.1 /rad) and rejoins
+  # 0.61 sin(alpha) from 25 deg: a lightly loaded canopy (the DGB under the backshell alone)
+  # swings wide and trims further out, a heavily loaded one (the subsonic chute under the
+  # lander) settles. docs/vehicle.md.
   dgb:
     file: data/msl_dgb_aero.csv
-    parachute_CN: &chute_cn [[0, 0.0], [1, -0.008517], [2, -0.012773], [3, -0.012770], [4, -0.008510], [5, 0.0], [6, 0.012752], [7, 0.029736], [8, 0.050937], [9, 0.076340], [10, 0.105925], [12, 0.126826], [15, 0.157880], [20, 0.208632], [25, 0.257797], [30, 0.305000], [40, 0.392100], [50, 0.467287], [60, 0.528275], [75, 0.589215], [90, 0.610000]]
+    parachute_CN: &chute_cn [[0, 0.0], [2.5, -0.01], [5, 0.0], [10, 0.01], [15, 0.04], [20, 0.12], [25, 0.257797], [30, 0.305], [40, 0.392100], [50, 0.467287], [60, 0.528275], [75, 0.589215], [90, 0.610000]]
   subsonic_chute:
     file: data/msl_subsonic_chute_aero.csv
     parachute_CN: *chute_cn
@@ -132,10 +134,12 @@ lines:
   - {name: subsonic_triple_riser_3, a: {body: subsonic_confluence},
      b: {body: lander, point_m: [-0.5356, -0.0857, -0.14844]}, stiffness_N_per_m: 47000.0,
      damping_N_s_per_m: 470.0, unstretched_length_m: 0.71524, active_at_start: false}
-  # bag bridle: the backshell (pulled by the DGB) extracts the subsonic chute pack (our model)
+  # bag bridle: the backshell (pulled by the DGB) extracts the subsonic chute pack (our model);
+  # 5 kN/m is the effective stiffness of the whole extraction train (bridle, bag, a
+  # load-limiting tear web), not of a webbing strap
   - {name: subsonic_bag_bridle, a: {body: backshell, point_m: [-1.6356, 0.0, 0.0]},
-     b: {body: subsonic_chute, point_m: [-28.003, 0.0, 0.0]}, stiffness_N_per_m: 20000.0,
-     damping_N_s_per_m: 200.0, unstretched_length_m: 0.35, active_at_start: false}
+     b: {body: subsonic_chute, point_m: [-28.003, 0.0, 0.0]}, stiffness_N_per_m: 5000.0,
+     damping_N_s_per_m: 50.0, unstretched_length_m: 0.35, active_at_start: false}
 events:
   - name: entry_interface
     when: {radius_m: {body: backshell, below: 3522200.0}}
@@ -192,9 +196,10 @@ events:
           lines: [subsonic_single_riser, subsonic_triple_riser_1, subsonic_triple_riser_2,
                   subsonic_triple_riser_3]
   - name: subsonic_bag_release
-    # the extraction bridle stays on the canopy through line stretch; its break cord lets go at
-    # 30 kN (our choice)
-    when: {line_tension_N: {line: subsonic_bag_bridle, above: 30000.0}}
+    # the extraction bridle stays on the canopy through line stretch and the snatch and lets
+    # go at full inflation (the bag strips off / a timed cutter; our choice): its rebound pulls
+    # the backshell back toward the lander before they part for good (paper, Fig. 13)
+    when: {after: {event: line_stretch_subsonic, delay_s: 1.3}}
     trigger_body: lander
     actions:
       - deactivate_line: subsonic_bag_bridle
@@ -264,8 +269,8 @@ sensors:
     seed: 2
     position_B_m: [0.6, 0.0, 0.0]
 terrain:
-  # the landing site: ~190 m east-north-east of the point under the lander at chute cut-off
-  # in this scenario (so the powered descent diverts); a seeded synthetic DEM around it
+  # the landing site, some 130 m east-north-east of the point under the lander at chute
+  # cut-off in this scenario (so the powered descent diverts); a seeded synthetic DEM around it
   site: {latitude_deg: -5.6272, longitude_deg: 140.9985}
   synthetic: {seed: 7, size_m: 1024.0, posting_m: 0.5, rock_abundance: 0.08,
               crater_density_per_km2: 200.0, regional_slope_deg: 2.0, roughness_m: 0.05}

@@ -16,12 +16,9 @@ from msgs_config.scenario import load_scenario
 
 pytestmark = pytest.mark.scenario
 
-#: bands this model does not meet yet (see docs/msl_nominal.md, "Known differences"): each is
-#: still computed and printed by `edl-sim run`
-KNOWN_UNMET = {
-    "supersonic chute total AoA amplitude [deg]",
-    "backshell-lander distance: separate, approach, separate",
-}
+#: bands this model does not meet (docs/msl_nominal.md, "Known differences"): none; each band
+#: is asserted below
+KNOWN_UNMET: set[str] = set()
 
 EVENT_ORDER = [
     "entry_interface", "guidance_start", "mortar_fire_supersonic", "line_stretch_supersonic",
@@ -61,6 +58,8 @@ def test_run_completes_with_every_event_in_order(nominal: tuple[RunResult, Path]
     "largest load, any line [N]", "supersonic single riser opening peak [N]",
     "opening peak / snatch peak", "triple / single riser at opening peak (each)",
     "subsonic chute total AoA amplitude 20 s after inflation [deg]",
+    "supersonic chute total AoA amplitude [deg]",
+    "backshell-lander distance: separate, approach, separate",
     "backshell-lander minimum clearance [m]",
 ])
 def test_paper_band(nominal: tuple[RunResult, Path], band: str) -> None:
@@ -145,7 +144,9 @@ def test_lands_safely_on_the_selected_site(nominal: tuple[RunResult, Path]) -> N
     assert td["distance_to_selected_site_m"] < 1.0 and td["on_dem"]
     hda = s["hda"]
     assert hda["enabled"] and hda["sites_selected"] >= 1
-    assert 450.0 < hda["first_selection_altitude_agl_m"] <= 500.0
+    # the first selection that finds a safe site with enough lidar coverage: at 500, 300 or
+    # 150 m above the site (the map of the target area fills as the lander comes down)
+    assert 100.0 < hda["first_selection_altitude_agl_m"] <= 500.0
     assert hda["final_divert_m"] == pytest.approx(td["distance_to_target_m"], abs=1.0)
     # propellant: some, less than the tank (400 kg); the lander's mass fell by exactly that,
     # the last interval before the contact included (booked at the touchdown event)

@@ -57,6 +57,14 @@ def _read(bag: Path) -> tuple[dict[str, str], dict, dict, int]:
     return topics, od, te, n
 
 
+def _raw(bag: Path) -> dict[str, list[tuple[int, bytes]]]:
+    out: dict[str, list[tuple[int, bytes]]] = {}
+    with BagReader(bag) as r:
+        for topic, t, b in r.messages():
+            out.setdefault(topic, []).append((t, bytes(b)))
+    return out
+
+
 @pytest.fixture(scope="module")
 def sil_and_batch(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
     base = tmp_path_factory.mktemp("sil")
@@ -76,6 +84,9 @@ def test_sil_matches_batch(sil_and_batch: tuple[Path, Path]) -> None:
     dpos = max(float(np.linalg.norm(os_[k] - ob[k])) for k in common)
     dten = max(float(np.linalg.norm(es[k] - eb[k])) for k in set(es) & set(eb))
     assert dpos < 1e-3 and dten < 1.0, (dpos, dten)
+    # every message of every topic, byte for byte (flow-controlled recorder, DDS padding)
+    raw_s, raw_b = _raw(sil / "bag"), _raw(batch / "bag")
+    assert [(t, len(raw_s[t]), len(raw_b[t])) for t in raw_b if raw_s[t] != raw_b[t]] == []
     s_sil = json.loads((sil / "summary.json").read_text())
     s_bat = json.loads((batch / "summary.json").read_text())
     assert [e["name"] for e in s_sil["events"]] == [e["name"] for e in s_bat["events"]]

@@ -1,7 +1,7 @@
 """SIL and batch agree for the powered-descent segment (issue 6): msl_hda_descent (chute
 cut-off, powered descent with lidar hazard detection, touchdown) run with every node in its own
-process gives the batch run's messages, byte for byte, on every topic but /clock (best effort)
-and /edl/events (one DDS padding byte, docs/sil.md)."""
+process gives the batch run's messages, byte for byte, on every topic (the recorder's flow
+control loses nothing, the encoders pad as DDS does: docs/sil.md)."""
 
 from __future__ import annotations
 
@@ -43,7 +43,7 @@ def test_sil_descent_matches_batch(tmp_path: Path) -> None:
     for topic in ("/edl/hda/lidar/points", "/edl/hda/safety_map", "/edl/hda/site",
                   "/edl/gnc/descent", "/edl/body/lander/odom"):
         assert sil[topic], topic
-    differ = [t for t in bat if t not in ("/clock", "/edl/events") and sil[t] != bat[t]]
+    differ = [(t, len(sil[t]), len(bat[t])) for t in bat if sil[t] != bat[t]]
     assert differ == []
     s_sil = json.loads((tmp_path / "sil" / "summary.json").read_text())
     s_bat = json.loads((tmp_path / "batch" / "summary.json").read_text())

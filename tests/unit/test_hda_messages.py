@@ -145,7 +145,9 @@ def test_point_cloud_layout() -> None:
     expected = struct.pack("<9f", *pts.ravel())
     assert len(msg.data) == 12 * 3
     assert bytes(msg.data) == expected
-    assert data.endswith(expected + b"\x01")  # data then is_dense (last byte of the CDR)
+    # data then is_dense (the last byte of the CDR), then zeros to a multiple of 4 (DDS padding)
+    assert data.endswith(expected + b"\x01" + b"\x00" * (-(data.index(expected) + 37) % 4))
+    assert len(data) % 4 == 0
 
 
 def test_point_cloud_bad_inputs() -> None:
