@@ -50,6 +50,7 @@ import numpy as np
 import numpy.typing as npt
 import yaml
 
+from msgs_config.attitude import dcm_from_quat, mount_R_BS
 from msgs_config.bag import BagError, BagReader
 from msgs_config.conversions import (
     decode_events,
@@ -714,18 +715,6 @@ def _dem_from_info(info: TerrainInfo) -> Any:
     return dem
 
 
-def mount_R_BS(boresight_B: Any, column_axis_B: Any) -> FloatArray:
-    """Rotation sensor -> body of the lidar frame convention (``msgs_config.topics.
-    LIDAR_FRAME_ID``): ``z_S`` = boresight, ``x_S`` = column axis made orthogonal to it,
-    ``y_S = z_S x x_S``; columns ``x_S, y_S, z_S`` in B."""
-    z = np.asarray(boresight_B, dtype=float)
-    z = z / np.linalg.norm(z)
-    x = np.asarray(column_axis_B, dtype=float)
-    x = x - (x @ z) * z
-    x = x / np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
-
-
 def _lidar_mount(d: BagData) -> LidarMount:
     default = LidarMount("lander", mount_R_BS([1.0, 0.0, 0.0], [0.0, 1.0, 0.0]), np.zeros(3),
                          "default mount (boresight +x_B, columns +y_B, at the lander body "
@@ -782,20 +771,9 @@ def velocities_E(sf: SiteFrame, t_ns: Any, r_N: Any, v_N: Any) -> FloatArray:
     return np.asarray(_rot_z_rows(-om * t, v_rel) @ sf.R_EP.T, dtype=np.float64)
 
 
-def dcm_rows(q: Any) -> FloatArray:
-    """``R_NB`` (n, 3, 3) of rows of ``q_BN = [w, x, y, z]`` (``msgs_config.attitude``)."""
-    q = np.asarray(q, dtype=float)
-    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-    ], axis=1)
-
-
 def attitudes_EB(sf: SiteFrame, t_ns: Any, q_BN: Any) -> FloatArray:
     """``R_EB = R_EP Rz(-omega t) R_NB`` (n, 3, 3)."""
-    R_NB = dcm_rows(q_BN)
+    R_NB = dcm_from_quat(np.asarray(q_BN, dtype=float).reshape(-1, 4))
     t = np.broadcast_to(np.asarray(t_ns, dtype=np.float64) * _NS, (len(R_NB),))
     th = -sf.omega_radps * t
     c, s = np.cos(th), np.sin(th)

@@ -255,7 +255,7 @@ class DescentFsw:
 
     def pose_E(self, nav: NavFrame) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Navigated (r_E, v_E, R_EB) of the navigated point (the lander's c.g.)."""
-        from gnc_nodes.attitude_command import dcm_from_quat
+        from msgs_config.attitude import dcm_from_quat
 
         r = self.site.position_E(nav.t_s, nav.r_N)
         v = self.site.velocity_E(nav.t_s, nav.r_N, nav.v_N)

@@ -1,4 +1,5 @@
-"""Quaternion to rotation matrix, shared by the packages that may not import each other.
+"""Quaternion to rotation matrix and the sensor-mount rotation, shared by the packages that may
+not import each other (plant, flight software, sensors, bag tools).
 
 ``q_BN = [w, x, y, z]`` (scalar first) rotates body-frame vectors into N (docs/conventions.md):
 ``x_N = R(q) x_B`` with the usual
@@ -19,8 +20,25 @@ import numpy as np
 
 
 def dcm_from_quat(q: Sequence[float] | np.ndarray) -> np.ndarray:
-    """``R_NB`` of ``q_BN = [w, x, y, z]`` (module docstring)."""
-    w, x, y, z = (float(c) for c in q)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    """``R_NB`` of ``q_BN = [w, x, y, z]`` (module docstring): (3, 3) for one quaternion, or
+    (n, 3, 3) for rows (n, 4)."""
+    qa = np.asarray(q, dtype=float)
+    w, x, y, z = qa[..., 0], qa[..., 1], qa[..., 2], qa[..., 3]
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+    ], axis=-2)
+
+
+def mount_R_BS(boresight_B: Sequence[float] | np.ndarray,
+               column_axis_B: Sequence[float] | np.ndarray) -> np.ndarray:
+    """Rotation sensor -> body of a camera-like sensor (the flash lidar's frame S,
+    ``msgs_config.topics.LIDAR_FRAME_ID``): ``z_S`` = the boresight, ``x_S`` = the column axis
+    made orthogonal to it, ``y_S = z_S x x_S``; columns ``x_S, y_S, z_S`` expressed in B."""
+    z = np.asarray(boresight_B, dtype=float)
+    z = z / np.linalg.norm(z)
+    x = np.asarray(column_axis_B, dtype=float)
+    x = x - (x @ z) * z
+    x = x / np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])

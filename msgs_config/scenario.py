@@ -598,6 +598,8 @@ class HdaSpec(_Strict):
         description="select a site when the height above the site first falls below each")
     distance_scale_m: Positive = 50.0
     retarget_threshold_m: NonNegative = 1.0
+    site_clearance_m: NonNegative = Field(
+        default=2.0, description="every cell within this radius of a site must be safe too")
 
 
 class FlightSoftwareSpec(_Strict):

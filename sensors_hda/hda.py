@@ -11,8 +11,9 @@ nominal site (E origin). When the navigated height above the nominal site first 
 of ``selection_altitudes_m`` (e.g. 500, 300, 150 m) the safety map is computed
 (:func:`sensors_hda.hazard.safety_map`) and the sites ranked (:func:`rank_sites`: cost weighs
 the safety margin, the distance from the nominal site and the divert delta-v from the site the
-descent is currently flying to, with a time to go of h / (10 m/s), at least 5 s); the best one
-becomes the selected site (returned by :meth:`HdaTask.update`), with its height from the
+descent is currently flying to, with a time to go of h / (10 m/s), at least 5 s) among the safe
+cells whose whole disk of radius ``site_clearance_m`` (2 m: the landing error) is safe; the best
+one becomes the selected site (returned by :meth:`HdaTask.update`), with its height from the
 pad-plane fit. With no safe site the previous selection is kept (and
 counted in ``no_site_count``). ``enabled = False`` (HDA off): the map is still built (for the
 record) but no site is ever selected, so the lander flies to the nominal site.
@@ -21,10 +22,11 @@ record) but no site is ever selected, so the lander flies to the nominal site.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
+from scipy import ndimage
 
 from msgs_config.attitude import dcm_from_quat
 from msgs_config.site_frame import SiteFrame
@@ -48,6 +50,8 @@ class HdaConfig:
     hazard: HazardConfig = field(default_factory=HazardConfig)
     weights: RankWeights = field(default_factory=RankWeights)
     selection_altitudes_m: tuple[float, ...] = (500.0, 300.0, 150.0)
+    #: every cell within this radius of a selected site must be safe too (landing error)
+    site_clearance_m: float = 2.0
     boresight_B: tuple[float, float, float] = (1.0, 0.0, 0.0)
     column_axis_B: tuple[float, float, float] = (0.0, 1.0, 0.0)
     position_B_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -58,6 +62,7 @@ class HdaConfig:
                    cell_m=float(d["cell_m"]), hazard=HazardConfig(**d["hazard"]),
                    weights=RankWeights(**d["weights"]),
                    selection_altitudes_m=tuple(float(a) for a in d["selection_altitudes_m"]),
+                   site_clearance_m=float(d.get("site_clearance_m", 2.0)),
                    boresight_B=tuple(d["boresight_B"]),
                    column_axis_B=tuple(d["column_axis_B"]),
                    position_B_m=tuple(d["position_B_m"]))
@@ -66,7 +71,7 @@ class HdaConfig:
 @dataclass
 class Selection:
     t_s: float
-    altitude_m: float
+    height_above_site_m: float  # navigated c.g. height above the nominal site (E origin)
     site: Site | None
 
 
@@ -131,7 +136,7 @@ class HdaTask:
         w = RankWeights(**{**w.__dict__, "time_to_go_s": t_go, "max_sites": 1})
         # the divert is counted from where the descent is heading now: the current site
         aim = (self.site.x_m, self.site.y_m) if self.site is not None else (0.0, 0.0)
-        sites = rank_sites(self.safety, (0.0, 0.0), aim, self.cfg.hazard, w)
+        sites = rank_sites(self.candidates(self.safety), (0.0, 0.0), aim, self.cfg.hazard, w)
         site = sites[0] if sites else None
         self.selections.append(Selection(t_s, h, site))
         if site is None:
@@ -140,18 +145,36 @@ class HdaTask:
         self.site = site
         return site
 
+    def candidates(self, safety: SafetyMap) -> SafetyMap:
+        """The safety map with ``safe`` narrowed to cells whose whole disk of radius
+        ``site_clearance_m`` is safe with enough coverage (a margin for the landing error:
+        the touchdown point is not exactly the aim point). ``site_clearance_m = 0``: as is."""
+        r = self.cfg.site_clearance_m
+        if r <= 0.0:
+            return safety
+        with np.errstate(invalid="ignore"):
+            ok = safety.safe & (safety.coverage >= self.cfg.hazard.min_coverage)
+        n = math.floor(r / safety.cell_m)
+        jj, ii = np.mgrid[-n : n + 1, -n : n + 1]
+        disk = (ii * ii + jj * jj) * safety.cell_m**2 <= r * r
+        eroded = ndimage.binary_erosion(ok, structure=disk, border_value=0)
+        return replace(safety, safe=eroded)
+
     def summary(self) -> dict[str, Any]:
+        """The task's own record (the run summary's ``hda`` key is the mission analysis's, from
+        the sites the descent received: ``edl_sim_node.app.analysis``)."""
         sel = [s for s in self.selections if s.site is not None]
         first = sel[0] if sel else None
         final_divert = (math.hypot(self.site.x_m, self.site.y_m) if self.site is not None
                         else 0.0)
         return {"enabled": self.cfg.enabled, "sites_selected": len(sel),
-                "selections": [{"time_s": s.t_s, "altitude_m": s.altitude_m,
+                "selections": [{"time_s": s.t_s, "height_above_site_m": s.height_above_site_m,
                                 "site_m": None if s.site is None else
                                 [s.site.x_m, s.site.y_m, s.site.z_m],
                                 "margin": None if s.site is None else s.site.margin}
                                for s in self.selections],
                 "no_safe_site": self.no_site_count,
                 "final_divert_m": final_divert,
-                "first_selection_altitude_agl_m": first.altitude_m if first else None,
+                "first_selection_height_above_site_m": (first.height_above_site_m if first
+                                                        else None),
                 "lidar_frames": self.frames, "lidar_points": self.points_used}

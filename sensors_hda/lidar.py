@@ -32,7 +32,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from msgs_config.attitude import mount_R_BS
 from sensors_hda.terrain import Dem
+
+__all__ = ["FlashLidar", "LidarConfig", "LidarFrame", "mount_R_BS", "pixel_directions_S"]
 
 
 @dataclass(frozen=True)
@@ -64,17 +67,6 @@ class LidarConfig:
     @property
     def period_s(self) -> float:
         return 1.0 / self.frame_rate_hz
-
-
-def mount_R_BS(boresight_B: tuple[float, ...] | np.ndarray,
-               column_axis_B: tuple[float, ...] | np.ndarray) -> np.ndarray:
-    """Rotation sensor -> body, columns ``x_S, y_S, z_S`` expressed in B (see module doc)."""
-    z = np.asarray(boresight_B, dtype=float)
-    z = z / np.linalg.norm(z)
-    x = np.asarray(column_axis_B, dtype=float)
-    x = x - (x @ z) * z
-    x = x / np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
 
 
 def pixel_directions_S(n_rows: int, n_cols: int, fov_deg: float) -> np.ndarray:

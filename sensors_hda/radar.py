@@ -27,6 +27,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from msgs_config.attitude import dcm_from_quat
+
 
 def beam_directions_B(off_axis_deg: tuple[float, ...], clock_deg: tuple[float, ...]) -> np.ndarray:
     """Unit beam vectors in the body frame: off-axis angle from +x_B, clocked about x_B from
@@ -124,8 +126,5 @@ def measure_from_truth(radar: DopplerRadar, truth: list[float]) -> RadarMeasurem
     this, so they draw the same noise for the same frames."""
     if truth[11] < 0.5:
         return radar.off()
-    w, x, y, z = truth[6:10]
-    R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                  [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                  [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    R = dcm_from_quat(truth[6:10])
     return radar.measure(np.array(truth[0:3]), np.array(truth[3:6]), R, truth[10])

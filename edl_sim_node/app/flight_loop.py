@@ -233,6 +233,7 @@ def descent_fsw_config(sim: Simulator, spec: FlightSoftwareSpec) -> dict[str, An
                        "pad_diameter_m": h.pad_diameter_m, "min_coverage": h.min_coverage},
             "weights": {"distance_scale_m": h.distance_scale_m},
             "selection_altitudes_m": list(h.selection_altitudes_m),
+            "site_clearance_m": h.site_clearance_m,
             "boresight_B": list(lidar.boresight_B), "column_axis_B": list(lidar.column_axis_B),
             # relative to the navigated point, the lander's own c.g.
             "position_B_m": [float(x) for x in np.asarray(lidar.position_B_m)

@@ -269,8 +269,8 @@ sensors:
     seed: 2
     position_B_m: [0.6, 0.0, 0.0]
 terrain:
-  # the landing site, some 130 m east-north-east of the point under the lander at chute
-  # cut-off in this scenario (so the powered descent diverts); a seeded synthetic DEM around it
+  # the landing site, some 110 m west of the point under the lander at chute cut-off in this
+  # scenario (so the powered descent diverts); a seeded synthetic DEM around it
   site: {latitude_deg: -5.6272, longitude_deg: 140.9985}
   synthetic: {seed: 7, size_m: 1024.0, posting_m: 0.5, rock_abundance: 0.08,
               crater_density_per_km2: 200.0, regional_slope_deg: 2.0, roughness_m: 0.05}

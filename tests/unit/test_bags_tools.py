@@ -542,8 +542,7 @@ def hda_bag(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, A
 
 
 def test_load_bag_hda_series(hda_bag: tuple[Path, dict[str, Any]]) -> None:
-    from bags.series import descent_track, lidar_points_E, mount_R_BS
-    from sensors_hda import lidar
+    from bags.series import descent_track, lidar_points_E
 
     bag, truth = hda_bag
     d = load_bag(bag)
@@ -559,8 +558,6 @@ def test_load_bag_hda_series(hda_bag: tuple[Path, dict[str, Any]]) -> None:
     assert d.terrain_dem() is not None and d.terrain_dem().shape == (201, 201)
     m = d.lidar_mount()
     assert m.body == "lander" and m.source.startswith("default mount")
-    for bs, col in (((1, 0, 0), (0, 1, 0)), ((0.2, -0.1, 1.0), (1.0, 0.3, 0.0))):
-        assert np.allclose(mount_R_BS(bs, col), lidar.mount_R_BS(bs, col), atol=1e-15)
     # every frame is between two odometry samples: the interpolated pose puts the points back
     # on the ground within the float32 rounding of the message
     err = max(float(np.abs(lidar_points_E(d, c) - truth["clouds_E"][c.t_ns]).max())
