@@ -1,9 +1,11 @@
 """Wall time of the nominal MSL run (JIT cache warm) and where it goes (run on demand).
 
-    .venv/bin/python benchmarks/bench_msl_nominal.py
+    .venv/bin/python benchmarks/bench_msl_nominal.py [--end-time S]
 
 Prints the best of 3 runs with and without bag recording, then a cProfile breakdown of one
 recorded run grouped by layer (compiled physics, flight software, recording, rest).
+``--end-time 537`` stops at the backshell impact: the paper's run (entry - 60 s, both parachute
+phases, the separated bodies to the ground) without the powered descent to touchdown.
 """
 
 from __future__ import annotations
@@ -16,11 +18,21 @@ from pathlib import Path
 
 from edl_sim_node.app.batch import run_model
 from edl_sim_node.dynamics.model import compile_model
-from msgs_config.scenario import load_scenario
+from msgs_config.scenario import load_scenario, scenario_from_dict
 
 
 def main() -> None:
-    model = compile_model(load_scenario("msl_nominal"), "msl_nominal")
+    import argparse
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--end-time", type=float, default=0.0, help="stop at this sim time [s]")
+    a = ap.parse_args()
+    sc = load_scenario("msl_nominal")
+    if a.end_time > 0:
+        d = sc.model_dump(mode="python", exclude_none=True)
+        d["integration"]["end_time_s"] = a.end_time
+        sc = scenario_from_dict(d, source="msl_nominal", base_dir=Path(sc.base_dir))
+    model = compile_model(sc, "msl_nominal")
     run_model(model, None)  # warm the JIT cache and the reference trajectory code
     for label, record in (("no bag", False), ("recording the bag", True)):
         walls = []

@@ -23,6 +23,11 @@ def dcm_from_quat(q: Sequence[float] | np.ndarray) -> np.ndarray:
     """``R_NB`` of ``q_BN = [w, x, y, z]`` (module docstring): (3, 3) for one quaternion, or
     (n, 3, 3) for rows (n, 4)."""
     qa = np.asarray(q, dtype=float)
+    if qa.ndim == 1:  # one quaternion: the plain formula (np.stack costs ~50 us per call)
+        w, x, y, z = (float(c) for c in qa)
+        return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                         [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
     w, x, y, z = qa[..., 0], qa[..., 1], qa[..., 2], qa[..., 3]
     return np.stack([
         np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
