@@ -24,10 +24,10 @@ def dcm_from_quat(q: Sequence[float] | np.ndarray) -> np.ndarray:
     (n, 3, 3) for rows (n, 4)."""
     qa = np.asarray(q, dtype=float)
     if qa.ndim == 1:  # one quaternion: the plain formula (np.stack costs ~50 us per call)
-        w, x, y, z = (float(c) for c in qa)
-        return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                         [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+        a, b, c, d = (float(v) for v in qa)
+        return np.array([[1 - 2 * (c * c + d * d), 2 * (b * c - a * d), 2 * (b * d + a * c)],
+                         [2 * (b * c + a * d), 1 - 2 * (b * b + d * d), 2 * (c * d - a * b)],
+                         [2 * (b * d - a * c), 2 * (c * d + a * b), 1 - 2 * (b * b + c * c)]])
     w, x, y, z = qa[..., 0], qa[..., 1], qa[..., 2], qa[..., 3]
     return np.stack([
         np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
