@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 import operator
+import struct
 from collections.abc import Mapping, Sequence
 from typing import Any, Final, TypedDict
 
@@ -200,6 +201,65 @@ def _xyz(v: Any) -> FloatArray:
 # --------------------------------------------------------------------------------- odometry
 
 
+class _Template:
+    """Fast encoder of a message whose strings are fixed (frame ids, field names): the bytes of
+    one serialisation by the typestore with the float64 fields replaced in place.
+
+    The offsets of the n float64 fields are found by serialising sentinel values (distinct,
+    unlikely bit patterns) and locating them; each must occur exactly once and sit on the CDR
+    8-byte alignment (offset 4 + 8 k in the buffer, after the encapsulation header); the header
+    stamp is at bytes 4..12 (``int32 sec, uint32 nanosec``: ``std_msgs/Header`` comes first).
+    The template checks itself against the slow path on random values and is not used
+    (``ok`` False) if anything differs, so the bytes are always exactly the typestore's.
+    """
+
+    def __init__(self, build: Any, n: int) -> None:
+        self.build = build
+        sentinels = [1.0 + math.pi * 1e-7 * (k + 1) + 0.5**40 * k for k in range(n)]
+        data = build(_SENTINEL_NS, sentinels)
+        self.template = bytearray(data)
+        idx = []
+        self.ok = True
+        for v in sentinels:
+            pat = struct.pack("<d", v)
+            at = data.find(pat)
+            if at < 0 or data.find(pat, at + 1) >= 0 or (at - 4) % 8:
+                self.ok = False
+                return
+            idx.append((at - 4) // 8)
+        self.index = np.array(idx, dtype=np.intp)
+        rng = np.random.default_rng(0)
+        for _ in range(3):
+            vals = rng.normal(size=n) * 1e3
+            t = int(rng.integers(0, 10**12))
+            if self.encode(t, vals) != build(t, [float(x) for x in vals]):
+                self.ok = False
+                return
+
+    def encode(self, t_ns: int, values: Any) -> bytes:
+        buf = bytearray(self.template)
+        sec, nanosec = divmod(_as_int_ns(t_ns), _NS_PER_S)
+        if not _INT32_MIN <= sec <= _INT32_MAX:
+            msg = f"time {t_ns} ns is out of the int32 seconds range of builtin_interfaces/Time"
+            raise ValueError(msg)
+        struct.pack_into("<iI", buf, 4, sec, nanosec)
+        view = np.frombuffer(buf, dtype="<f8", offset=4, count=(len(buf) - 4) // 8)
+        view[self.index] = values
+        return bytes(buf)
+
+
+_SENTINEL_NS: Final = 1_234_567_891
+_TEMPLATES: dict[tuple[str, str], _Template] = {}
+
+
+def _templated(kind: str, key: str, build: Any, n: int) -> _Template | None:
+    t = _TEMPLATES.get((kind, key))
+    if t is None:
+        t = _Template(build, n)
+        _TEMPLATES[(kind, key)] = t
+    return t if t.ok else None
+
+
 def encode_odometry(
     t_ns: int,
     body: str,
@@ -208,7 +268,7 @@ def encode_odometry(
     q_BN: npt.ArrayLike,
     omega_BN_B: npt.ArrayLike,
 ) -> bytes:
-    """CDR bytes of the body-state ``nav_msgs/msg/Odometry``.
+    """CDR bytes of the body-state ``nav_msgs/msg/Odometry`` (through a :class:`_Template`).
 
     Args:
         t_ns: sim time [ns].
@@ -225,6 +285,17 @@ def encode_odometry(
     v = _vec("v_BN_N", v_BN_N, 3)
     q = _vec("q_BN", q_BN, 4)
     w = _vec("omega_BN_B", omega_BN_B, 3)
+    vals = np.concatenate([r, q[1:], q[:1], v, w])
+    tpl = _templated(
+        "odom", body,
+        lambda t, x: _odometry_slow(t, body, x[0:3], x[7:10], [x[6], *x[3:6]], x[10:13]), 13)
+    if tpl is not None:
+        return tpl.encode(t_ns, vals)
+    return _odometry_slow(t_ns, body, r, v, q, w)
+
+
+def _odometry_slow(t_ns: int, body: str, r: Any, v: Any, q: Any, w: Any) -> bytes:
+    """The typestore serialisation of :func:`encode_odometry` (``q = [w, x, y, z]``)."""
     msg = Odometry(
         header=_header(t_ns, INERTIAL_FRAME_ID),
         child_frame_id=body,
@@ -278,6 +349,14 @@ def encode_flight(t_ns: int, body: str, values: Sequence[float] | npt.ArrayLike)
     the body name.
     """
     arr = _vec("flight values", values, len(FLIGHT_FIELDS))
+    tpl = _templated("flight", body, lambda t, x: _flight_slow(t, body, np.asarray(x, float)),
+                     len(FLIGHT_FIELDS))
+    if tpl is not None:
+        return tpl.encode(t_ns, arr)
+    return _flight_slow(t_ns, body, arr)
+
+
+def _flight_slow(t_ns: int, body: str, arr: FloatArray) -> bytes:
     msg = JointState(
         header=_header(t_ns, body),
         name=list(FLIGHT_FIELDS),
@@ -311,6 +390,13 @@ def encode_tension(t_ns: int, line: str, tension_N_N: npt.ArrayLike) -> bytes:
     """
     del line
     f = _vec("tension_N_N", tension_N_N, 3)
+    tpl = _templated("tension", "", lambda t, x: _tension_slow(t, x), 3)
+    if tpl is not None:
+        return tpl.encode(t_ns, f)
+    return _tension_slow(t_ns, f)
+
+
+def _tension_slow(t_ns: int, f: Any) -> bytes:
     msg = Vector3Stamped(
         header=_header(t_ns, INERTIAL_FRAME_ID),
         vector=Vector3(x=float(f[0]), y=float(f[1]), z=float(f[2])),

@@ -736,3 +736,23 @@ def test_reader_missing_topics(run_bag: tuple[Path, dict[str, Any]]) -> None:
             br.messages(["/edl/radar"])
     with pytest.raises(BagError, match="closed"):
         br.messages()
+
+
+def test_templated_encoders_give_the_typestore_bytes() -> None:
+    """The fast (template) odometry / flight / tension encoders write exactly the bytes of the
+    typestore serialisation, for any values and stamps."""
+    from msgs_config import conversions as c
+    from msgs_config.topics import FLIGHT_FIELDS
+
+    rng = np.random.default_rng(7)
+    for body in ("lander", "a_longer_body_name_x"):
+        for _ in range(50):
+            r, v, w = rng.normal(size=(3, 3)) * 1e6
+            q = rng.normal(size=4)
+            t = int(rng.integers(0, 2**31 * 10**9 - 1))
+            assert c.encode_odometry(t, body, r, v, q, w) == c._odometry_slow(t, body, r, v, q, w)
+            f = rng.normal(size=len(FLIGHT_FIELDS)) * 1e4
+            assert c.encode_flight(t, body, f) == c._flight_slow(t, body, f)
+            x = rng.normal(size=3) * 1e5
+            assert c.encode_tension(t, "line", x) == c._tension_slow(t, x)
+    assert all(tpl.ok for tpl in c._TEMPLATES.values())
