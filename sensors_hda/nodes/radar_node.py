@@ -8,17 +8,8 @@ the stamped velocity, all stamped with the frame.
 from __future__ import annotations
 
 import math
-from typing import Any
 
-from msgs_config.conversions import decode_named
-from msgs_config.ros.common import (
-    NodeParameterError,
-    declare,
-    msg_class,
-    qos_profile,
-    run,
-    spin,
-)
+from msgs_config.ros.common import run, spin
 from msgs_config.topics import radar_topics, radar_truth_topic
 
 NODE = "radar"
@@ -27,49 +18,27 @@ NODE = "radar"
 def _main() -> int:
     import rclpy
 
-    from msgs_config.scenario import ScenarioError, load_scenario
+    from sensors_hda.nodes.common import answer_truth, scenario_parameter
     from sensors_hda.radar import DopplerRadar, RadarConfig, measure_from_truth
     from sensors_hda.radar_messages import radar_messages
 
     rclpy.init()
     node = rclpy.create_node(NODE)
-    scen = declare(node, "scenario", "", "scenario YAML with a sensors.radar section")
-    if not scen:
-        raise NodeParameterError("parameter 'scenario' is required")
-    try:
-        spec = load_scenario(scen).sensors.radar
-    except ScenarioError as exc:
-        raise NodeParameterError(f"parameter 'scenario': {exc}") from None
-    if spec is None:
-        raise NodeParameterError(f"parameter 'scenario': {scen} has no sensors.radar section")
+    sc = scenario_parameter(node, "a sensors.radar section", lambda s: s.sensors.radar is not None)
+    spec = sc.sensors.radar
+    assert spec is not None
     radar = DopplerRadar(RadarConfig(
         off_axis_deg=tuple(spec.off_axis_deg), clock_deg=tuple(spec.clock_deg),
         max_range_m=spec.max_range_m, range_sigma_frac=spec.range_sigma_frac,
         velocity_sigma_mps=spec.velocity_sigma_mps, seed=spec.seed))
-    pubs = {s.name: node.create_publisher(msg_class(s.msgtype), s.name, qos_profile(s))
-            for s in radar_topics(len(spec.off_axis_deg))}
     fov = math.radians(spec.field_of_view_deg)
 
-    last: dict[str, Any] = {"t_ns": -1, "msgs": []}
-
-    def on_truth(data: bytes) -> None:
-        t_ns, d = decode_named(data)
-        if t_ns < last["t_ns"]:
-            return
-        if t_ns == last["t_ns"]:  # a re-sent request: the same answer again, no new noise draw
-            for topic, msg in last["msgs"]:
-                pubs[topic].publish(msg)
-            return
-        truth = list(d.values())
+    def measure(t_ns: int, truth: list[float]) -> list[tuple[str, bytes]]:
         m = measure_from_truth(radar, truth)
-        msgs = radar_messages(t_ns, m, powered=truth[11] > 0.5, max_range_m=spec.max_range_m,
+        return radar_messages(t_ns, m, powered=truth[11] > 0.5, max_range_m=spec.max_range_m,
                               field_of_view_rad=fov)
-        last["t_ns"], last["msgs"] = t_ns, msgs
-        for topic, msg in msgs:
-            pubs[topic].publish(msg)
 
-    rt = radar_truth_topic()
-    node.create_subscription(msg_class(rt.msgtype), rt.name, on_truth, qos_profile(rt), raw=True)
+    answer_truth(node, radar_truth_topic(), radar_topics(len(spec.off_axis_deg)), measure)
     node.get_logger().info("radar ready")
     return spin(node)
 
