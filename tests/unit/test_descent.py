@@ -336,3 +336,28 @@ def test_descent_config_carries_the_engine_numbers() -> None:
     cfg = _descent_cfg()
     assert isinstance(cfg.guidance, PoweredDescentConfig)
     assert cfg.guidance.thrust_max_N == pytest.approx(8 * 3100.0)
+
+
+def test_site_clearance_keeps_sites_away_from_unsafe_cells() -> None:
+    """candidates(): a safe cell stays a candidate only if every cell within site_clearance_m
+    is safe too (hand case: one unsafe cell in a safe 21 x 21 map at 0.5 m)."""
+    from dataclasses import replace as dc_replace
+
+    from sensors_hda.hazard import ElevationMap, safety_map
+
+    emap = ElevationMap.from_heights(np.zeros((41, 41)), -10.25, -10.25, 0.5)
+    hz = HazardConfig(footprint_diameter_m=2.0, pad_diameter_m=0.5)
+    base = safety_map(emap, hz)
+    safe = base.safe.copy()
+    safe[20, 20] = False  # the centre cell (0, 0) is unsafe
+    sm = dc_replace(base, safe=safe)
+    site = SiteFrame(np.zeros(3), np.eye(3), 0.0)
+    task = HdaTask(HdaConfig(map_size_m=20.0, hazard=hz, site_clearance_m=2.0), site)
+    cand = task.candidates(sm).safe
+    X, Y = np.meshgrid(sm.x_m, sm.y_m)
+    near = np.hypot(X, Y) <= 2.0 + 1e-9
+    assert not cand[near].any()  # nothing within 2 m of the unsafe cell
+    far = (np.hypot(X, Y) > 2.6) & base.safe & (np.abs(X) < 6) & (np.abs(Y) < 6)
+    assert cand[far].all()  # the rest of the safe interior stays
+    off = HdaTask(HdaConfig(map_size_m=20.0, hazard=hz, site_clearance_m=0.0), site)
+    assert off.candidates(sm) is sm
