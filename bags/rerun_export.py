@@ -78,6 +78,7 @@ Landing site (bags whose ``custom_data`` has ``terrain``: the site frame E and t
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 import uuid
@@ -405,11 +406,30 @@ def _best_pair(d: BagData, line: str, cands_a: Sequence[str], cands_b: Sequence[
     return best[3], best[4]
 
 
+def recorded_line_ends(d: BagData) -> dict[str, tuple[str, str]]:
+    """``{line: (body_a, body_b)}`` from the bag's metadata (``custom_data['lines']``, written
+    by this project's recorders from the scenario), for the lines the bag has; {} without it."""
+    raw = d.custom_data.get("lines")
+    if not raw:
+        return {}
+    try:
+        ends = json.loads(raw)
+    except ValueError:
+        return {}
+    return {name: (str(ab[0]), str(ab[1])) for name, ab in ends.items()
+            if name in d.lines and isinstance(ab, list) and len(ab) == 2}
+
+
 def infer_line_ends(d: BagData) -> dict[str, tuple[str, str]]:
-    """``{line: (body_a, body_b)}`` for every line whose ends can be found (module docstring)."""
+    """``{line: (body_a, body_b)}`` for every line whose ends can be found: from the bag's
+    metadata when it records them, else by the heuristic of the module docstring."""
+    recorded = recorded_line_ends(d)
     bodies = list(d.odom)
     out: dict[str, tuple[str, str]] = {}
     for line in d.lines:
+        if line in recorded:
+            out[line] = recorded[line]
+            continue
         pair: tuple[str, str] | None = None
         if line.endswith("single_riser"):
             p = line[: -len("single_riser")]

@@ -56,14 +56,16 @@ def record_topics(model: Model) -> list[TopicSpec]:
 
 
 def bag_custom_data(model: Model) -> dict[str, str]:
-    """metadata.yaml ``custom_data`` of a run's bag: the scenario name and, with terrain, the
-    key ``terrain``: JSON ``{"spec": <scenario terrain section>, "base_dir": <where a DEM
-    file path is resolved>, "site_frame": <msgs_config.site_frame.SiteFrame.as_dict()>}`` so
-    that the bag tools can rebuild the DEM (deterministic) and place the run in the site frame."""
+    """metadata.yaml ``custom_data`` of a run's bag: the scenario name, ``lines`` (JSON
+    ``{line: [body_a, body_b]}``: the bag tools draw each line between its bodies) and, with
+    terrain, the key ``terrain``: JSON ``{"spec": <scenario terrain section>, "base_dir":
+    <where a DEM file path is resolved>, "site_frame": <SiteFrame.as_dict()>}`` so that the
+    bag tools can rebuild the DEM (deterministic) and place the run in the site frame."""
     import json
 
     sc = model.scenario
-    out = {"scenario": sc.name}
+    out = {"scenario": sc.name,
+           "lines": json.dumps({ln.name: [ln.a.body, ln.b.body] for ln in sc.lines})}
     if sc.terrain is not None:
         from edl_sim_node.app.hda_plant import site_frame_from_scenario
         from edl_sim_node.dynamics.layout import EP_OMEGA

@@ -683,3 +683,20 @@ def test_bags_read_only_through_msgs_config() -> None:
                     ("edl_sim_node.dynamics", "gnc_nodes", "sensors_hda")), f"{f.name} imports {n}"
                 if n.startswith("edl_sim_node"):
                     assert n == "edl_sim_node.app.paper_targets", f"{f.name} imports {n}"
+
+
+def test_line_ends_come_from_the_bag_metadata(tmp_path: Path) -> None:
+    """A bag this project writes records each line's bodies; the Rerun export uses them rather
+    than the geometric heuristic (the soft MSL extraction bridle fooled the heuristic)."""
+    from bags.rerun_export import infer_line_ends
+    from edl_sim_node.app.batch import run_model
+    from edl_sim_node.dynamics.model import compile_model
+    from msgs_config.scenario import SCENARIO_DIR, load_scenario
+
+    path = SCENARIO_DIR / "verification" / "snatch.yaml"
+    sc = load_scenario(path)
+    run_model(compile_model(sc, str(path)), tmp_path / "run")
+    d = load_bag(tmp_path / "run" / "bag")
+    expected = {ln.name: (ln.a.body, ln.b.body) for ln in sc.lines}
+    assert json.loads(d.custom_data["lines"]) == {k: list(v) for k, v in expected.items()}
+    assert infer_line_ends(d) == expected
