@@ -30,14 +30,10 @@ from gnc_nodes.entry_guidance import EntryGuidance, EntryGuidanceConfig, Guidanc
 from gnc_nodes.entry_reference import AtmosphereProfile, EntryInterfaceState, EntryVehicle
 from gnc_nodes.phase_plane import ControlOutput, PhasePlaneAxisConfig, PhasePlaneController
 from gnc_nodes.sequencer import Sequencer, SequencerConfig, radar_altitude_m
+from msgs_config.topics import NAV_FIELDS as _NAV_FIELDS
 
-#: navigation fields, in message order (units in the names)
-NAV_FIELDS: tuple[str, ...] = (
-    "t_s", "r_x_m", "r_y_m", "r_z_m", "v_x_mps", "v_y_mps", "v_z_mps",
-    "q_w", "q_x", "q_y", "q_z", "w_x_radps", "w_y_radps", "w_z_radps",
-    "vair_x_mps", "vair_y_mps", "vair_z_mps", "up_x", "up_y", "up_z", "mach", "drag_mps2",
-    "frame", "radar_frame", "lidar_frame", "site_valid", "site_x_m", "site_y_m", "site_z_m",
-)
+#: navigation fields, in message order (the topic map's list, re-exported here)
+NAV_FIELDS = _NAV_FIELDS
 EVENT_PREFIX = "event:"
 STOP_EVENT = "mortar_fire_supersonic"
 PHASE_CODES = {"pre_bank": 0.0, "range_control": 1.0, "heading_alignment": 2.0}

@@ -204,6 +204,15 @@ def all_topics(body_names: Iterable[str], line_names: Iterable[str]) -> list[Top
 
 
 #: fields of the guidance output topic (JointState used as a named array, units in names)
+#: fields of a navigation frame (``/edl/fsw/nav``), in message order (units in the names); the
+#: message adds ``event:<name>`` = time for each physics event since the previous frame
+NAV_FIELDS: Final[tuple[str, ...]] = (
+    "t_s", "r_x_m", "r_y_m", "r_z_m", "v_x_mps", "v_y_mps", "v_z_mps",
+    "q_w", "q_x", "q_y", "q_z", "w_x_radps", "w_y_radps", "w_z_radps",
+    "vair_x_mps", "vair_y_mps", "vair_z_mps", "up_x", "up_y", "up_z", "mach", "drag_mps2",
+    "frame", "radar_frame", "lidar_frame", "site_valid", "site_x_m", "site_y_m", "site_z_m",
+)
+
 GUIDANCE_FIELDS: tuple[str, ...] = (
     "bank_cmd_rad", "bank_magnitude_rad", "range_to_go_m", "predicted_range_m", "crossrange_m",
     "LD_vertical_cmd", "velocity_mps", "reversals", "phase",
@@ -252,7 +261,7 @@ def nav_topic() -> TopicSpec:
         msgtype="sensor_msgs/msg/JointState",
         qos="lockstep",
         frame_id="nav",
-        description="navigation frame k (gnc_nodes.fsw.NAV_FIELDS, then 'event:<name>' = time "
+        description="navigation frame k (NAV_FIELDS, then 'event:<name>' = time "
         "of each physics event since the previous frame); stamp = frame time",
     )
 

@@ -59,3 +59,23 @@ def rigid(name: str, mass: float = 10.0, I: tuple[float, float, float] = (1.0, 2
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(12345)
+
+
+def raw(data: bytes, msgtype: str) -> Any:
+    """The typestore message object of CDR bytes (for checking the wire layout)."""
+    from msgs_config.conversions import TYPESTORE
+
+    return TYPESTORE.deserialize_cdr(data, msgtype)
+
+
+def bits(a: Any) -> np.ndarray:
+    """The IEEE-754 bit patterns of float64 values (bit-exact comparisons)."""
+    return np.asarray(a, dtype=np.float64).view(np.uint64)
+
+
+def rand_vec(rng: np.random.Generator, n: int) -> np.ndarray:
+    """Random bit patterns that are finite doubles: exercises every mantissa bit."""
+    while True:
+        v = rng.integers(0, 2**64, size=n, dtype=np.uint64).view(np.float64)
+        if np.all(np.isfinite(v)):
+            return v

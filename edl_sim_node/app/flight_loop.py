@@ -324,15 +324,11 @@ class FlightSoftware:
         self.frame += 1
         events = tuple(self._pending)
         self._pending.clear()
-        nb = nav_body(sim, self.config_dict)
-        if sim.status.get(nb) != "free":
-            return
         plant = self.hda_plant
-        if plant is not None:
-            plant.frame_start()
-            if sim.status.get(nb) != "free":  # touched down at this frame's contact update
-                return
-        nav = navigate(sim, nb, k, events)
+        start = frame_start(sim, self.config_dict, plant, k, events)
+        if start is None:
+            return
+        nb, nav = start
         if self.site_E_m:
             nav = dc_replace(nav, site_E_m=self.site_E_m)
             if self.site_E_m != self._relayed:
@@ -388,6 +384,21 @@ class FlightSoftware:
 
     def rcs_values(self) -> list[float]:
         return self.controller_task.values()
+
+
+def frame_start(sim: Simulator, cfg: dict[str, Any], plant: HdaPlant | None, k: int,
+                events: tuple[tuple[str, float], ...]) -> tuple[str, NavFrame] | None:
+    """The start of flight-software frame k, batch and SIL alike: the navigated body, the
+    terrain contact update (which may fire the touchdown), the navigation frame; None when the
+    navigated body no longer flies (no flight software runs then)."""
+    nb = nav_body(sim, cfg)
+    if sim.status.get(nb) != "free":
+        return None
+    if plant is not None:
+        plant.frame_start()
+        if sim.status.get(nb) != "free":  # touched down at this frame's contact update
+            return None
+    return nb, navigate(sim, nb, k, events)
 
 
 def nav_body(sim: Simulator, cfg: dict[str, Any]) -> str:

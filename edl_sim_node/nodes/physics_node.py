@@ -29,6 +29,7 @@ from msgs_config.ros.common import (
     raw_stamp_ns,
     run,
 )
+from msgs_config.topics import DESCENT_FIELDS
 
 if TYPE_CHECKING:
     from edl_sim_node.app.hda_plant import HdaPlant
@@ -36,6 +37,8 @@ if TYPE_CHECKING:
 NODE = "physics"
 #: records the physics node may be ahead of the recorder (flow control)
 RECORD_WINDOW = 20
+#: where the engine command sits in a descent answer (msgs_config.topics.DESCENT_FIELDS)
+_THRUST, _TORQUE = DESCENT_FIELDS.index("thrust_N"), DESCENT_FIELDS.index("torque_x_Nm")
 ROLES = ("sequencer", "guidance", "controller")
 
 
@@ -68,12 +71,7 @@ def _main() -> int:
 
     from edl_sim_node.app.analysis import MissionAnalysis, distance_to_target_m
     from edl_sim_node.app.batch import build_summary, drive
-    from edl_sim_node.app.flight_loop import (
-        RadarUnit,
-        apply_command,
-        nav_body,
-        navigate,
-    )
+    from edl_sim_node.app.flight_loop import RadarUnit, apply_command, frame_start
     from edl_sim_node.app.hda_plant import HdaPlant
     from edl_sim_node.app.recording import BagRecorder, record_topics
     from edl_sim_node.dynamics.layout import EP_OMEGA
@@ -258,14 +256,10 @@ def _main() -> int:
         frame["k"] += 1
         events = tuple(pending)
         pending.clear()
-        nb = nav_body(sim, cfg)
-        if sim.status.get(nb) != "free":
+        start = frame_start(sim, cfg, plant, k, events)
+        if start is None:
             return
-        if plant is not None:
-            plant.frame_start()
-            if sim.status.get(nb) != "free":  # touched down at this frame's contact update
-                return
-        nav = navigate(sim, nb, k, events)
+        nb, nav = start
         if relay["site"]:
             nav = dc_replace(nav, site_E_m=relay["site"])
             if relay["site"] != relay["relayed"]:
@@ -327,7 +321,7 @@ def _main() -> int:
         if has_descent:
             d = answers["descent"].pop(t_ns)
             if plant is not None and plant.engine is not None:
-                plant.engine.apply(d[0], np.array(d[5:8]))
+                plant.engine.apply(d[_THRUST], np.array(d[_TORQUE : _TORQUE + 3]))
 
     end = end_time if end_time > 0 else model.scenario.integration.end_time_s
 

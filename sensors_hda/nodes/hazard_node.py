@@ -25,6 +25,7 @@ from msgs_config.ros.common import (
     spin,
 )
 from msgs_config.topics import (
+    NAV_FIELDS,
     lidar_points_topic,
     nav_topic,
     safety_map_topic,
@@ -32,8 +33,9 @@ from msgs_config.topics import (
 )
 
 NODE = "hazard"
-#: nav_topic field indices used here (gnc_nodes.fsw.NAV_FIELDS order; checked at start-up)
-_NAV = {"t_s": 0, "r": 1, "v": 4, "q": 7, "frame": 22, "lidar_frame": 24}
+#: where the fields this node uses sit in a navigation frame (msgs_config.topics.NAV_FIELDS)
+_T, _R, _V, _Q, _LIDAR = (NAV_FIELDS.index(n) for n in ("t_s", "r_x_m", "v_x_mps", "q_w",
+                                                         "lidar_frame"))
 
 
 def _main() -> int:
@@ -71,8 +73,8 @@ def _main() -> int:
         for old in [k for k in clouds if k < t_ns]:
             clouds.pop(old)
         maps = len(task.selections)
-        site = task.process(v[0], np.asarray(v[1:4]), np.asarray(v[4:7]), np.asarray(v[7:11]),
-                            pts)
+        site = task.process(v[_T], np.asarray(v[_R : _R + 3]), np.asarray(v[_V : _V + 3]),
+                            np.asarray(v[_Q : _Q + 4]), pts)
         if site is not None:
             state["site"] = site
         msgs = hda_frame_messages(t_ns, task, state["site"], maps)
@@ -83,10 +85,10 @@ def _main() -> int:
     def on_nav(data: bytes) -> None:
         t_ns, dd = decode_named(data)
         names = list(dd.keys())
-        if names[_NAV["lidar_frame"]] != "lidar_frame":
-            raise RuntimeError(f"navigation fields changed: {names[:26]}")
+        if tuple(names[: len(NAV_FIELDS)]) != NAV_FIELDS:
+            raise RuntimeError(f"navigation fields {names[: len(NAV_FIELDS)]} != {NAV_FIELDS}")
         vals = list(dd.values())
-        if vals[_NAV["lidar_frame"]] < 0.5:
+        if vals[_LIDAR] < 0.5:
             return
         if t_ns == state["last_t"]:  # a re-sent request: answer again
             for topic, msg in state["sent"]:

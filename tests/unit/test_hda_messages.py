@@ -19,6 +19,7 @@ import msgs_config.conversions as cv
 import msgs_config.topics as tp
 from msgs_config import BagReader, BagWriter
 from msgs_config.conversions import TYPESTORE
+from tests.conftest import bits, rand_vec, raw
 
 PC2 = "sensor_msgs/msg/PointCloud2"
 GRID = "nav_msgs/msg/OccupancyGrid"
@@ -27,19 +28,10 @@ PT = "geometry_msgs/msg/PointStamped"
 SPECIAL = [0.0, -0.0, 5e-324, 1.7976931348623157e308, 0.1, 1 / 3, -math.pi, math.inf, -math.inf]
 
 
-def raw(data: bytes, msgtype: str) -> Any:
-    return TYPESTORE.deserialize_cdr(data, msgtype)
 
 
-def bits(a: Any) -> np.ndarray:
-    return np.asarray(a, dtype=np.float64).view(np.uint64)
 
 
-def rand_vec(rng: np.random.Generator, n: int) -> np.ndarray:
-    while True:
-        v = rng.integers(0, 2**64, size=n, dtype=np.uint64).view(np.float64)
-        if np.all(np.isfinite(v)):
-            return v
 
 
 def cloud(rng: np.random.Generator, n: int) -> np.ndarray:

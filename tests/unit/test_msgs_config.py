@@ -19,6 +19,7 @@ from mcap_ros2.decoder import DecoderFactory
 import msgs_config as mc
 from msgs_config import BagError, BagReader, BagWriter
 from msgs_config.conversions import TYPESTORE
+from tests.conftest import bits, rand_vec, raw
 
 BODIES = ("capsule", "main_chute")
 LINES = ("riser",)
@@ -40,21 +41,10 @@ SPECIAL = [
 ]
 
 
-def raw(data: bytes, msgtype: str) -> Any:
-    """The typestore message object (for checking the wire layout)."""
-    return TYPESTORE.deserialize_cdr(data, msgtype)
 
 
-def bits(a: Any) -> np.ndarray:
-    return np.asarray(a, dtype=np.float64).view(np.uint64)
 
 
-def rand_vec(rng: np.random.Generator, n: int) -> np.ndarray:
-    # random bit patterns that are finite doubles: exercises every mantissa bit
-    while True:
-        v = rng.integers(0, 2**64, size=n, dtype=np.uint64).view(np.float64)
-        if np.all(np.isfinite(v)):
-            return v
 
 
 # ------------------------------------------------------------------------------- topics
